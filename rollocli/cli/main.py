@@ -1,0 +1,82 @@
+"""The ``rollo`` command group and the error boundary of the whole program."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from rollocli import __version__
+from rollocli.errors import RolloError
+
+__all__ = ["cli", "fail", "run_guarded"]
+
+
+def fail(error: RolloError) -> None:
+    """Print one ``error: …`` line to stderr and exit with the error's code."""
+    click.echo(f"error: {error}", err=True)
+    sys.exit(error.exit_code)
+
+
+def run_guarded(func: Callable[[], Any]) -> Any:
+    """Run a command body, turning any :class:`RolloError` into one line and an exit code."""
+    try:
+        return func()
+    except RolloError as error:
+        fail(error)
+    except KeyboardInterrupt:
+        click.echo("error: interrupted", err=True)
+        sys.exit(130)
+    return None
+
+
+class _Group(click.Group):
+    """Keep commands in the order the product describes them, not alphabetical."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(self.commands)
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="rollo")
+def cli() -> None:
+    """rollo: plan, simulate, fly and analyse a hybrid rolling/flying quadrotor.
+
+    \b
+    Examples:
+      rollo tune step-response --axis all --out runs/tune
+      rollo analyse flight.ulg --json
+    """
+
+
+def _not_built(name: str, summary: str, issue: str) -> click.Command:
+    @click.command(
+        name=name,
+        help=f"{summary} (not built yet: {issue}).",
+        context_settings={"ignore_unknown_options": True, "allow_extra_args": True},
+        add_help_option=True,
+    )
+    def command() -> None:
+        click.echo(f"error: rollo {name} is not built yet ({issue})", err=True)
+        sys.exit(2)
+
+    return command
+
+
+def _register() -> None:
+    from rollocli.cli import registry
+
+    for command in registry.commands():
+        cli.add_command(command)
+    for name, summary, issue in registry.NOT_BUILT:
+        if name not in cli.commands:
+            cli.add_command(_not_built(name, summary, issue))
+    order = ["plan", "sim", "fly", "analyse", "tune"]
+    cli.commands = {n: cli.commands[n] for n in order if n in cli.commands} | {
+        n: c for n, c in cli.commands.items() if n not in order
+    }
+
+
+_register()

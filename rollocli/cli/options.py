@@ -1,0 +1,31 @@
+"""Options shared by several commands, as decorators (the pip-tools pattern)."""
+
+from __future__ import annotations
+
+import click
+
+from rollocli.config import DEFAULT_PROFILE
+
+__all__ = ["json_option", "out_option", "profile_option", "seed_option"]
+
+profile_option = click.option(
+    "--profile",
+    "profile_name",
+    default=DEFAULT_PROFILE,
+    show_default=True,
+    metavar="P",
+    help="Vehicle profile: a YAML path or a bundled name (rollocopter, quad-no-wheels).",
+)
+
+json_option = click.option(
+    "--json", "as_json", is_flag=True, help="Print one JSON document for machines, nothing else."
+)
+
+seed_option = click.option(
+    "--seed", default=0, show_default=True, type=int, help="Seed of every random generator."
+)
+
+
+def out_option(default: str, help_text: str) -> object:
+    """An ``--out`` option with a per-command default."""
+    return click.option("--out", "out", default=default, show_default=True, help=help_text)

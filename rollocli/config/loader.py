@@ -1,0 +1,79 @@
+"""Find and load profile and mission files by path or by bundled name."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from rollocli.config.profile import Profile
+from rollocli.config.schema import build
+from rollocli.errors import ConfigError
+
+__all__ = [
+    "DEFAULT_PROFILE",
+    "bundled_dir",
+    "load_profile",
+    "load_yaml_mapping",
+    "resolve",
+]
+
+T = TypeVar("T")
+
+DEFAULT_PROFILE = "rollocopter"
+
+
+def bundled_dir(kind: str) -> Path:
+    """Return the bundled ``profiles`` or ``missions`` folder.
+
+    The folders live at the project root (the layout is fixed); an installed package finds them
+    beside itself, and a wheel install carries them as ``rollocli/_bundled/<kind>``.
+    """
+    here = Path(__file__).resolve().parent.parent
+    inside = here / "_bundled" / kind
+    if inside.is_dir():
+        return inside
+    return here.parent / kind
+
+
+def resolve(name_or_path: str | Path, kind: str) -> Path:
+    """Resolve a file argument: an existing path, else a bundled name (``rollocopter``).
+
+    Raises:
+        ConfigError: when neither exists; the message lists the bundled names.
+    """
+    candidate = Path(name_or_path)
+    if candidate.is_file():
+        return candidate
+    folder = bundled_dir(kind)
+    for option in (folder / f"{name_or_path}.yaml", folder / str(name_or_path)):
+        if option.is_file():
+            return option
+    known = ", ".join(sorted(p.stem for p in folder.glob("*.yaml"))) or "none"
+    raise ConfigError(str(name_or_path), "", f"no such file or bundled {kind[:-1]} ({known})")
+
+
+def load_yaml_mapping(path: Path, shown: str) -> Mapping[str, Any]:
+    """Read a YAML file that must hold a mapping at the top."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(shown, "", f"cannot read: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(shown, "", f"not valid YAML{where}") from None
+    if not isinstance(data, Mapping):
+        raise ConfigError(shown, "", "expected a mapping at the top of the file")
+    return data
+
+
+def load_profile(name_or_path: str | Path = DEFAULT_PROFILE) -> Profile:
+    """Load and validate a vehicle profile by path or bundled name."""
+    path = resolve(name_or_path, "profiles")
+    shown = str(name_or_path) if Path(name_or_path).is_file() else f"profiles/{path.name}"
+    return build(Profile, load_yaml_mapping(path, shown), shown)
