@@ -10,6 +10,10 @@ __all__ = ["NOT_BUILT", "commands"]
 
 #: (module, attribute) of each built command.
 _BUILT: list[tuple[str, str]] = [
+    ("rollocli.cli.plan", "plan"),
+    ("rollocli.cli.sim", "sim"),
+    ("rollocli.cli.fly", "fly"),
+    ("rollocli.cli.analyse", "analyse"),
     ("rollocli.cli.tune", "tune"),
 ]
 

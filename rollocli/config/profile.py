@@ -15,8 +15,8 @@ from rollocli.config.schema import fraction, nonneg, positive, spec, within
 from rollocli.errors import ConfigError
 
 __all__ = [
-    "GRAVITY_M_S2",
     "AIR_DENSITY_KG_M3",
+    "GRAVITY_M_S2",
     "Battery",
     "Controller",
     "Estimator",

@@ -165,8 +165,7 @@ def build(cls: type[T], data: Mapping[str, Any], path: str, prefix: str = "") ->
         where = f"{prefix}.{name}" if prefix else name
         if name not in data:
             has_default = (
-                f.default is not dataclasses.MISSING
-                or f.default_factory is not dataclasses.MISSING
+                f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
             )
             if has_default:
                 continue

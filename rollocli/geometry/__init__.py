@@ -28,8 +28,10 @@ from rollocli.geometry.frames import (
     rotation_matrix_xyzw,
     yaw_from_quat_xyzw,
 )
+from rollocli.geometry.shapes import Box
 
 __all__ = [
+    "Box",
     "RollingFrame",
     "d_s1",
     "enu_to_ned",

@@ -144,9 +144,7 @@ def quat_enu_flu_to_ned_frd_wxyz(q_enu_flu_xyzw: ArrayLike) -> Vec:
 
     q_ned_frd = q_ned_enu ⊗ q_enu_flu ⊗ q_flu_frd.
     """
-    q = quat_multiply_xyzw(
-        quat_multiply_xyzw(_Q_NED_ENU_XYZW, q_enu_flu_xyzw), _Q_FLU_FRD_XYZW
-    )
+    q = quat_multiply_xyzw(quat_multiply_xyzw(_Q_NED_ENU_XYZW, q_enu_flu_xyzw), _Q_FLU_FRD_XYZW)
     q = q / np.linalg.norm(q)
     if q[3] < 0:
         q = -q
