@@ -66,7 +66,7 @@ def _not_built(name: str, summary: str, issue: str) -> click.Command:
 
 
 def _register() -> None:
-    from rollocli.cli import registry
+    from rollocli.cli import registry  # noqa: PLC0415  (after cli exists)
 
     for command in registry.commands():
         cli.add_command(command)
