@@ -197,7 +197,7 @@ class Sensors:
 class Pid:
     """One PID loop. ``i_limit`` clamps the integrator's contribution."""
 
-    kp: float = spec(nonneg)
+    kp: float = spec(positive)
     ki: float = spec(nonneg, default=0.0)
     kd: float = spec(nonneg, default=0.0)
     i_limit: float = spec(nonneg, default=0.0)
@@ -361,15 +361,13 @@ class Profile:
         x = self.frame.arm_length_m / math.sqrt(2.0) + self.rotors.prop_diameter_m / 2.0
         z = self.frame.rotor_height_m
         room = self.wheels.radius_m - self.wheels.prop_ground_clearance_m
-        # Solve room + z cosθ = x sinθ for the smallest θ > 0.
+        # x sinθ - z cosθ = r sin(θ - φ) with r = |(x, z)|, φ = atan2(z, x): solve for = room.
         r = math.hypot(x, z)
-        value = (room + 0.0) / r
-        if value >= 1.0:
-            return math.pi / 2
-        if value + z / r <= 0:
+        if room <= -z:
             return 0.0
-        phi = math.atan2(z, x)
-        theta = math.asin(min(1.0, (room) / r)) + phi
+        if room >= r:
+            return math.pi / 2
+        theta = math.atan2(z, x) + math.asin(room / r)
         return max(0.0, min(math.pi / 2, theta))
 
     @property

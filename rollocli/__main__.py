@@ -1,0 +1,5 @@
+"""``python -m rollocli`` runs the ``rollo`` command."""
+
+from rollocli.cli.main import cli
+
+cli()
