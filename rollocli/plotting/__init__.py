@@ -1,0 +1,5 @@
+"""Pictures. The only package that imports matplotlib (always with the Agg backend).
+
+Import the submodules (``rollocli.plotting.step``) only when a picture is asked for, so that commands
+without ``--plot``/``--out`` never load matplotlib.
+"""
