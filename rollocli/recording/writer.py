@@ -1,0 +1,545 @@
+"""Write one run to one MCAP file: rollo's channels, Foxglove visuals, the run's inputs.
+
+Layout of a recording:
+
+* header ``profile="rollo"``, ``library="rollo <version>"``;
+* attachments ``profile.yaml`` and ``mission.yaml`` (``application/yaml``), the exact input text;
+* metadata record ``rollo``: ``version``, ``seed``, ``command``, ``profile``, ``mission``;
+* messages in zstd chunks that never span more than 1 s of log time. Log and publish time are
+  the simulated (or vehicle) time ``t_s`` in nanoseconds.
+
+Each closed chunk is flushed to the operating system at once, so a run killed with ``kill -9``
+loses at most the last second: :func:`rollocli.recording.read_run` recovers every complete chunk
+and reports ``partial=True``. A clean stop needs :meth:`Recorder.close` (the ``with`` block does
+it): the CLI turns SIGINT and SIGTERM into ``KeyboardInterrupt`` (a SIGTERM handler that raises
+it), so the ``with`` block unwinds and writes the summary and footer.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from enum import Enum
+from pathlib import Path
+from types import TracebackType
+from typing import IO, Any
+
+import numpy as np
+from mcap.writer import CompressionType, Writer
+from numpy.typing import ArrayLike
+
+from rollocli import __version__
+from rollocli.errors import RecordingError
+from rollocli.geometry import Box
+from rollocli.recording import foxglove
+from rollocli.recording.foxglove import FOXGLOVE_SCHEMAS, VehicleShape
+from rollocli.recording.topics import (
+    ROLLO_SCHEMAS,
+    TOPIC_ATTITUDE_SETPOINT,
+    TOPIC_BATTERY,
+    TOPIC_CONTROL_TERMS,
+    TOPIC_EVENTS,
+    TOPIC_HEIGHT_DOWN,
+    TOPIC_HEIGHT_UP,
+    TOPIC_IMU,
+    TOPIC_LIDAR,
+    TOPIC_MODE,
+    TOPIC_MOTION_SETPOINT,
+    TOPIC_MOTORS,
+    TOPIC_POSE,
+    TOPIC_POSE_ESTIMATE,
+    TOPIC_SCENE,
+    TOPIC_TF,
+    TOPIC_WHEELS,
+    schema_text,
+)
+from rollocli.vehicle import (
+    AttitudeTarget,
+    ImuReading,
+    Mode,
+    PointCloud,
+    RangeReading,
+    StateEstimate,
+    WheelReading,
+)
+
+__all__ = ["MCAP_PROFILE", "Recorder"]
+
+MCAP_PROFILE = "rollo"
+CHUNK_SPAN_NS = 1_000_000_000
+# Chunks close on time (1 s); the byte limit only guards against a pathological burst.
+_CHUNK_BYTES = 64 * 1024 * 1024
+_WORLD_PERIOD_S = 10.0
+_VEHICLE_PERIOD_S = 0.1
+# Rate limits compare float times: 0.1 s after 0.2 s must count as due.
+_TIME_TOLERANCE_S = 1e-6
+
+
+def _to_ns(t_s: float) -> int:
+    if not math.isfinite(t_s) or t_s < 0.0:
+        msg = f"recording time must be a finite, non-negative number of seconds, got {t_s!r}"
+        raise RecordingError(msg)
+    return round(t_s * 1e9)
+
+
+def _plain(value: Any) -> Any:
+    """JSON fallback for numpy values and enums."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, tuple | list):
+        return list(value)
+    msg = f"cannot record a value of type {type(value).__name__}"
+    raise TypeError(msg)
+
+
+def _finite_or_none(value: Any) -> Any:
+    """Replace NaN and ±inf (not JSON) by null, recursively."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, np.ndarray | np.generic):
+        return _finite_or_none(_plain(value))
+    return value
+
+
+def _encode(payload: Mapping[str, Any]) -> bytes:
+    try:
+        text = json.dumps(payload, separators=(",", ":"), allow_nan=False, default=_plain)
+    except ValueError:
+        # Rare: a NaN or inf somewhere; the slow path turns it into null.
+        text = json.dumps(_finite_or_none(dict(payload)), separators=(",", ":"), default=_plain)
+    return text.encode()
+
+
+def _floats(values: ArrayLike, n: int, name: str) -> list[float]:
+    array = np.asarray(values, dtype=float).reshape(-1)
+    if array.shape != (n,):
+        msg = f"{name}: expected {n} numbers, got shape {np.shape(values)}"
+        raise RecordingError(msg)
+    return list(array.tolist())
+
+
+def _optional(value: float | None) -> float | None:
+    return None if value is None else float(value)
+
+
+class Recorder:
+    """Write one rollo run to an MCAP file.
+
+    Use it as a context manager; leaving the block writes the summary and footer even when an
+    exception (``KeyboardInterrupt`` from SIGINT/SIGTERM) unwinds it.
+
+    Args:
+        path: the ``.mcap`` file to create (overwritten).
+        seed: the run's random seed (metadata).
+        command: the command line that made the run (metadata).
+        profile_name, mission_name: names of the profile and mission (metadata).
+        profile_yaml, mission_yaml: their exact text, attached as ``profile.yaml``/``mission.yaml``
+            (an attachment is left out when its text is None).
+        vehicle_shape: what :meth:`vehicle_scene` draws; None draws nothing.
+
+    Raises:
+        RecordingError: the file cannot be created.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        seed: int | None = None,
+        command: str = "",
+        profile_name: str = "",
+        mission_name: str = "",
+        profile_yaml: str | None = None,
+        mission_yaml: str | None = None,
+        vehicle_shape: VehicleShape | None = None,
+    ) -> None:
+        self.path = Path(path)
+        try:
+            self._stream: IO[bytes] = self.path.open("wb")
+        except OSError as error:
+            msg = f"{self.path}: cannot create the recording: {error.strerror or error}"
+            raise RecordingError(msg) from None
+        self._writer = Writer(
+            self._stream, chunk_size=_CHUNK_BYTES, compression=CompressionType.ZSTD
+        )
+        self._writer.start(profile=MCAP_PROFILE, library=f"rollo {__version__}")
+        self._closed = False
+        self._schemas: dict[str, bytes] = {
+            name: schema_text(s) for name, s in (ROLLO_SCHEMAS | FOXGLOVE_SCHEMAS).items()
+        }
+        self._schema_ids: dict[str, int] = {}
+        self._channels: dict[str, tuple[int, str]] = {}
+        self._chunk_min_ns: int | None = None
+        self._chunk_max_ns = 0
+        self._vehicle_shape = vehicle_shape
+        self._last_vehicle_s = -math.inf
+        self._world: tuple[Box, ...] | None = None
+        self._last_world_s = -math.inf
+        for name, text in (("profile.yaml", profile_yaml), ("mission.yaml", mission_yaml)):
+            if text is not None:
+                self._writer.add_attachment(0, 0, name, "application/yaml", text.encode())
+        self._writer.add_metadata(
+            MCAP_PROFILE,
+            {
+                "version": __version__,
+                "seed": "" if seed is None else str(seed),
+                "command": command,
+                "profile": profile_name,
+                "mission": mission_name,
+            },
+        )
+
+    # --- lifecycle --------------------------------------------------------------------------
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.close()
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` has run."""
+        return self._closed
+
+    def close(self) -> None:
+        """Write the last chunk, the summary and the footer, and close the file (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._writer.finish()  # type: ignore[no-untyped-call]
+        finally:
+            self._stream.close()
+
+    def flush(self) -> None:
+        """Close the chunk in progress and hand everything written so far to the OS."""
+        self._check_open()
+        self._writer.flush()  # type: ignore[no-untyped-call]
+        self._chunk_min_ns = None
+
+    # --- generic channel --------------------------------------------------------------------
+
+    def register_schema(self, schema_name: str, schema: Mapping[str, Any]) -> None:
+        """Make a JSON Schema known under ``schema_name`` for later :meth:`json` calls.
+
+        Raises:
+            RecordingError: the name is already registered with a different schema.
+        """
+        text = schema_text(dict(schema))
+        known = self._schemas.get(schema_name)
+        if known is not None and known != text:
+            msg = f"schema {schema_name} is already registered with a different definition"
+            raise RecordingError(msg)
+        self._schemas[schema_name] = text
+
+    def json(
+        self,
+        topic: str,
+        schema_name: str,
+        t_s: float,
+        payload: Mapping[str, Any],
+        schema: Mapping[str, Any] | None = None,
+    ) -> None:
+        """Write one JSON message on ``topic`` at log time ``t_s``.
+
+        The channel is created on first use with ``schema_name``; its JSON Schema is a built-in
+        one, one given to :meth:`register_schema`, or ``schema``. A topic keeps its first schema.
+        Numpy arrays and enums in ``payload`` are written as lists and values, NaN as null.
+
+        Raises:
+            RecordingError: the recorder is closed, the topic has another schema, the schema is
+                unknown, or ``t_s`` is negative.
+        """
+        self._check_open()
+        channel = self._channels.get(topic)
+        if channel is None:
+            channel_id = self._open_channel(topic, schema_name, schema)
+        else:
+            channel_id, known = channel
+            if known != schema_name:
+                msg = f"topic {topic} carries {known}, not {schema_name}"
+                raise RecordingError(msg)
+        self._write(channel_id, _to_ns(t_s), _encode(payload))
+
+    def _open_channel(self, topic: str, schema_name: str, schema: Mapping[str, Any] | None) -> int:
+        if schema is not None:
+            self.register_schema(schema_name, schema)
+        schema_id = self._schema_ids.get(schema_name)
+        if schema_id is None:
+            text = self._schemas.get(schema_name)
+            if text is None:
+                msg = f"unknown schema {schema_name} for {topic}: register it first"
+                raise RecordingError(msg)
+            schema_id = self._writer.register_schema(schema_name, "jsonschema", text)
+            self._schema_ids[schema_name] = schema_id
+        channel_id = self._writer.register_channel(topic, "json", schema_id)
+        self._channels[topic] = (channel_id, schema_name)
+        return channel_id
+
+    def _write(self, channel_id: int, t_ns: int, data: bytes) -> None:
+        # Close the chunk before this message would stretch it past 1 s (flush also hands the
+        # closed chunk to the OS, which is what makes a killed run recoverable).
+        low = self._chunk_min_ns
+        if low is not None and max(self._chunk_max_ns, t_ns) - min(low, t_ns) > CHUNK_SPAN_NS:
+            self._writer.flush()  # type: ignore[no-untyped-call]
+            low = None
+        if low is None:
+            self._chunk_min_ns, self._chunk_max_ns = t_ns, t_ns
+        else:
+            self._chunk_min_ns = min(low, t_ns)
+            self._chunk_max_ns = max(self._chunk_max_ns, t_ns)
+        self._writer.add_message(channel_id, log_time=t_ns, data=data, publish_time=t_ns)
+        if (
+            self._world is not None
+            and t_ns * 1e-9 >= self._last_world_s + _WORLD_PERIOD_S - _TIME_TOLERANCE_S
+        ):
+            self._write_world(t_ns * 1e-9)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            msg = f"{self.path}: the recording is closed"
+            raise RecordingError(msg)
+
+    # --- rollo's channels -------------------------------------------------------------------
+
+    def battery(
+        self,
+        t_s: float,
+        voltage_v: float,
+        current_a: float | None,
+        power_w: float | None,
+        soc: float | None,
+    ) -> None:
+        """Write ``/rollo/battery``: V, A (positive discharging, None unknown), W, SoC 0..1."""
+        self.json(
+            TOPIC_BATTERY,
+            "rollo.Battery.v1",
+            t_s,
+            {
+                "t_s": t_s,
+                "voltage_v": float(voltage_v),
+                "current_a": _optional(current_a),
+                "power_w": _optional(power_w),
+                "soc": _optional(soc),
+            },
+        )
+
+    def mode(self, t_s: float, mode: Mode) -> None:
+        """Write ``/rollo/mode`` (call every controller cycle, or on change and at 1 Hz)."""
+        self.json(TOPIC_MODE, "rollo.Mode.v1", t_s, {"t_s": t_s, "mode": Mode(mode).value})
+
+    def state(self, topic: str, t_s: float, state: StateEstimate) -> None:
+        """Write a ``rollo.State.v1`` on ``topic`` (``/rollo/state/truth`` or ``.../estimate``).
+
+        ``t_s`` is the log time (when the state was known); ``state.t_s`` is not recorded.
+        """
+        self.json(
+            topic,
+            "rollo.State.v1",
+            t_s,
+            {
+                "t_s": t_s,
+                "p_world_m": _floats(state.p_world_m, 3, "p_world_m"),
+                "v_world_m_s": _floats(state.v_world_m_s, 3, "v_world_m_s"),
+                "q_wb_xyzw": _floats(state.q_wb_xyzw, 4, "q_wb_xyzw"),
+                "w_body_rad_s": _floats(state.w_body_rad_s, 3, "w_body_rad_s"),
+                "valid": bool(state.valid),
+            },
+        )
+
+    def attitude_target(self, target: AttitudeTarget) -> None:
+        """Write ``/rollo/setpoint/attitude`` at ``target.t_s``."""
+        self.json(
+            TOPIC_ATTITUDE_SETPOINT,
+            "rollo.AttitudeTarget.v1",
+            target.t_s,
+            {
+                "t_s": target.t_s,
+                "q_wb_xyzw": _floats(target.q_wb_xyzw, 4, "q_wb_xyzw"),
+                "throttle": float(target.throttle),
+                "yaw_rate_rad_s": _optional(target.yaw_rate_rad_s),
+                "profile": target.profile.value,
+            },
+        )
+
+    def motion_setpoint(
+        self,
+        t_s: float,
+        p_world_m: ArrayLike,
+        v_world_m_s: ArrayLike,
+        a_world_m_s2: ArrayLike,
+        *,
+        yaw_rad: float | None,
+        mode: Mode,
+    ) -> None:
+        """Write ``/rollo/setpoint/motion``: (3,) ENU vectors, heading or None, the mode."""
+        self.json(
+            TOPIC_MOTION_SETPOINT,
+            "rollo.MotionSetpoint.v1",
+            t_s,
+            {
+                "t_s": t_s,
+                "p_world_m": _floats(p_world_m, 3, "p_world_m"),
+                "v_world_m_s": _floats(v_world_m_s, 3, "v_world_m_s"),
+                "a_world_m_s2": _floats(a_world_m_s2, 3, "a_world_m_s2"),
+                "yaw_rad": _optional(yaw_rad),
+                "mode": Mode(mode).value,
+            },
+        )
+
+    def terms(self, t_s: float, terms: Mapping[str, float | None]) -> None:
+        """Write ``/rollo/control/terms``: any named numbers of the controller's internals."""
+        payload: dict[str, Any] = {"t_s": t_s}
+        for name, value in terms.items():
+            if name == "t_s":
+                continue
+            payload[name] = None if value is None else float(value)
+        self.json(TOPIC_CONTROL_TERMS, "rollo.ControlTerms.v1", t_s, payload)
+
+    def motors(self, t_s: float, thrust_n: ArrayLike, command_n: ArrayLike) -> None:
+        """Write ``/rollo/motors``: actual and commanded thrust of rotors 0..3, N."""
+        self.json(
+            TOPIC_MOTORS,
+            "rollo.Motors.v1",
+            t_s,
+            {
+                "t_s": t_s,
+                "thrust_n": _floats(thrust_n, 4, "thrust_n"),
+                "command_n": _floats(command_n, 4, "command_n"),
+            },
+        )
+
+    def imu(self, reading: ImuReading) -> None:
+        """Write ``/rollo/sensors/imu`` at ``reading.t_s``."""
+        self.json(
+            TOPIC_IMU,
+            "rollo.Imu.v1",
+            reading.t_s,
+            {
+                "t_s": reading.t_s,
+                "gyro_body_rad_s": _floats(reading.gyro_body_rad_s, 3, "gyro_body_rad_s"),
+                "accel_body_m_s2": _floats(reading.accel_body_m_s2, 3, "accel_body_m_s2"),
+            },
+        )
+
+    def height_down(self, reading: RangeReading) -> None:
+        """Write ``/rollo/sensors/height_down`` (range None when out of range)."""
+        self._range(TOPIC_HEIGHT_DOWN, reading)
+
+    def height_up(self, reading: RangeReading) -> None:
+        """Write ``/rollo/sensors/height_up`` (range None when out of range)."""
+        self._range(TOPIC_HEIGHT_UP, reading)
+
+    def _range(self, topic: str, reading: RangeReading) -> None:
+        self.json(
+            topic,
+            "rollo.Range.v1",
+            reading.t_s,
+            {"t_s": reading.t_s, "range_m": _optional(reading.range_m)},
+        )
+
+    def wheels(self, reading: WheelReading) -> None:
+        """Write ``/rollo/sensors/wheels``: left and right angle and rate."""
+        self.json(
+            TOPIC_WHEELS,
+            "rollo.Wheels.v1",
+            reading.t_s,
+            {
+                "t_s": reading.t_s,
+                "angle_rad": _floats(reading.angle_rad, 2, "angle_rad"),
+                "rate_rad_s": _floats(reading.rate_rad_s, 2, "rate_rad_s"),
+            },
+        )
+
+    def event(self, t_s: float, kind: str, text: str) -> None:
+        """Write ``/rollo/events``: ``kind`` is ``mode``, ``failure``, ``collision``, ..."""
+        self.json(TOPIC_EVENTS, "rollo.Event.v1", t_s, {"t_s": t_s, "kind": kind, "text": text})
+
+    # --- Foxglove visuals -------------------------------------------------------------------
+
+    def poses(self, t_s: float, estimate: StateEstimate, truth: StateEstimate | None) -> None:
+        """Write ``/tf`` (map → odom → base_link), ``/rollo/pose`` and ``/rollo/pose/estimate``.
+
+        ``/rollo/pose`` is the truth in map (left out without truth); ``/rollo/pose/estimate`` is
+        the estimate drawn in map, so its offset from the truth is the estimator's error.
+        """
+        self._check_open()
+        t_ns = _to_ns(t_s)
+        truth_p = None if truth is None else truth.p_world_m
+        truth_q = None if truth is None else truth.q_wb_xyzw
+        self.json(
+            TOPIC_TF,
+            "foxglove.FrameTransforms",
+            t_s,
+            foxglove.frame_transforms(
+                t_ns, estimate.p_world_m, estimate.q_wb_xyzw, truth_p, truth_q
+            ),
+        )
+        if truth is not None:
+            self.json(
+                TOPIC_POSE,
+                "foxglove.PoseInFrame",
+                t_s,
+                foxglove.pose_in_frame(t_ns, foxglove.FRAME_MAP, truth.p_world_m, truth.q_wb_xyzw),
+            )
+        self.json(
+            TOPIC_POSE_ESTIMATE,
+            "foxglove.PoseInFrame",
+            t_s,
+            foxglove.pose_in_frame(
+                t_ns, foxglove.FRAME_MAP, estimate.p_world_m, estimate.q_wb_xyzw
+            ),
+        )
+
+    def lidar(self, cloud: PointCloud) -> None:
+        """Write ``/rollo/lidar``: the scan's body-frame points in base_link, float32."""
+        self._check_open()
+        self.json(
+            TOPIC_LIDAR,
+            "foxglove.PointCloud",
+            cloud.t_s,
+            foxglove.point_cloud(_to_ns(cloud.t_s), foxglove.FRAME_BASE_LINK, cloud.points_body_m),
+        )
+
+    def world(self, t_s: float, boxes: Sequence[Box]) -> None:
+        """Write the world's boxes on ``/rollo/scene`` now and again every 10 s of log time.
+
+        The repeats let a viewer that seeks into the middle of the file still draw the world.
+        """
+        self._world = tuple(boxes)
+        self._write_world(t_s)
+
+    def _write_world(self, t_s: float) -> None:
+        if self._world is None:
+            return
+        self._last_world_s = t_s
+        entity = foxglove.world_entity(_to_ns(t_s), self._world)
+        self.json(TOPIC_SCENE, "foxglove.SceneUpdate", t_s, foxglove.scene_update(entity))
+
+    def vehicle_scene(self, t_s: float) -> None:
+        """Draw the vehicle on ``/rollo/scene`` in base_link, at most every 0.1 s.
+
+        Call it as often as convenient (every controller cycle): calls within 0.1 s of the last
+        drawing, and every call without a ``vehicle_shape``, do nothing.
+        """
+        due = self._last_vehicle_s + _VEHICLE_PERIOD_S - _TIME_TOLERANCE_S
+        if self._vehicle_shape is None or t_s < due:
+            return
+        self._last_vehicle_s = t_s
+        entity = foxglove.vehicle_entity(_to_ns(t_s), self._vehicle_shape)
+        self.json(TOPIC_SCENE, "foxglove.SceneUpdate", t_s, foxglove.scene_update(entity))
