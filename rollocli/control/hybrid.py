@@ -1,0 +1,144 @@
+"""The hybrid controller: mode manager + flying cascade + rolling law, one call per 50 Hz step."""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from rollocli.config import Profile
+from rollocli.control.flying import FlyingController, FlyingSetpoint, FlyingTerms
+from rollocli.control.modes import ModeManager
+from rollocli.control.rolling import RollingController, RollingTerms
+from rollocli.control.setpoint import MotionSetpoint
+from rollocli.geometry import yaw_from_quat_xyzw
+from rollocli.vehicle import AttitudeTarget, Mode, StateEstimate
+
+__all__ = ["HybridController"]
+
+
+class HybridController:
+    """Track a :class:`MotionSetpoint` in either mobility mode, down to the autopilot boundary.
+
+    The paper's hybrid controller: the set-point carries ``^w p^d, ^w v^ff, ^w a^ff, ^w ψ^d`` and
+    the mobility mode ``s``; the :class:`ModeManager` decides the mode, and the step runs
+
+    * ROLLING: :class:`RollingController` (θ^d, ψ^d, |F|; ``profile=ROLLING``);
+    * TAKING_OFF, LANDING: :class:`FlyingController` on the mode manager's ramp/descent;
+    * FLYING: :class:`FlyingController` on the set-point (ψ^d None → hold the heading it had).
+
+    Both controllers' integrators are reset on every mode change. Localization-free
+    (``state.valid`` False or ``setpoint.velocity_only``): position terms are dropped; rolling
+    tracks ``^r v_x^ff``, the set-point velocity projected on the heading; flying holds the
+    set-point velocity.
+
+    It must be called at ``profile.rates.controller_hz`` (50 Hz), in simulation and on hardware.
+
+    Args:
+        profile: the vehicle profile; every gain comes from it.
+        initial_mode: see :class:`ModeManager`.
+        reverse_when_behind: rolling drives backwards to a goal behind (off: the paper's law).
+        rolling_thrust_mode: ``fixed`` or ``adaptive``; None takes the profile's.
+    """
+
+    def __init__(
+        self,
+        profile: Profile,
+        initial_mode: Mode | None = None,
+        *,
+        reverse_when_behind: bool = False,
+        rolling_thrust_mode: Literal["fixed", "adaptive"] | None = None,
+    ) -> None:
+        self._profile = profile
+        self._modes = ModeManager(profile, initial_mode)
+        self._flying = FlyingController(profile)
+        self._rolling = RollingController(
+            profile, reverse_when_behind=reverse_when_behind, thrust_mode=rolling_thrust_mode
+        )
+        self._yaw_hold_rad: float | None = None
+        self._last_terms: RollingTerms | FlyingTerms | None = None
+
+    @property
+    def mode(self) -> Mode:
+        """The current mobility mode."""
+        return self._modes.mode
+
+    @property
+    def last_terms(self) -> RollingTerms | FlyingTerms | None:
+        """The intermediate values of the last step (rolling or flying), None before the first."""
+        return self._last_terms
+
+    @property
+    def modes(self) -> ModeManager:
+        """The mode manager."""
+        return self._modes
+
+    @property
+    def flying(self) -> FlyingController:
+        """The flying cascade."""
+        return self._flying
+
+    @property
+    def rolling(self) -> RollingController:
+        """The rolling law."""
+        return self._rolling
+
+    def request_takeoff(self) -> None:
+        """Ask to fly (executed on the next update)."""
+        self._modes.request_takeoff()
+
+    def request_landing(self) -> None:
+        """Ask to land (executed on the next update)."""
+        self._modes.request_landing()
+
+    def update(
+        self,
+        t_s: float,
+        setpoint: MotionSetpoint,
+        state: StateEstimate,
+        clearance_down_m: float | None,
+    ) -> AttitudeTarget:
+        """Run one controller step.
+
+        Args:
+            t_s: time of this step, seconds.
+            setpoint: the planner's motion set-point (its mode is a transition request).
+            state: the navigation estimate.
+            clearance_down_m: down height-sensor clearance, metres, or None (no return).
+
+        Returns:
+            The attitude target for the autopilot below the boundary.
+        """
+        if self._modes.update(t_s, setpoint, state, clearance_down_m):
+            self._flying.reset()
+            self._rolling.reset()
+            self._yaw_hold_rad = None
+
+        mode = self._modes.mode
+        if mode is Mode.ROLLING:
+            target = self._rolling.update(t_s, setpoint, state)
+            self._last_terms = self._rolling.last_terms
+            return target
+
+        flying_sp = self._modes.transition_setpoint(t_s, state)
+        if flying_sp is None:
+            flying_sp = self._flying_setpoint(setpoint, state)
+        target = self._flying.update(t_s, flying_sp, state)
+        self._last_terms = self._flying.last_terms
+        return target
+
+    def _flying_setpoint(self, setpoint: MotionSetpoint, state: StateEstimate) -> FlyingSetpoint:
+        if setpoint.yaw_rad is not None:
+            self._yaw_hold_rad = setpoint.yaw_rad
+        elif self._yaw_hold_rad is None:
+            self._yaw_hold_rad = yaw_from_quat_xyzw(state.q_wb_xyzw)
+        use_position = state.valid and not setpoint.velocity_only
+        p = np.array(setpoint.p_world_m) if use_position else np.full(3, math.nan)
+        return FlyingSetpoint(
+            p_world_m=p,
+            v_world_m_s=np.array(setpoint.v_world_m_s),
+            a_world_m_s2=np.array(setpoint.a_world_m_s2),
+            yaw_rad=self._yaw_hold_rad,
+            yaw_rate_rad_s=setpoint.yaw_rate_rad_s,
+        )

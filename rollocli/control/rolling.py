@@ -1,0 +1,345 @@
+"""The paper's rolling controller above the autopilot boundary (section "Rolling Controller").
+
+Above the boundary it computes the desired pitch θ^d, the desired heading ψ^d and the collective
+thrust |F|; below it the autopilot runs the paper's pitch PID on θ, the yaw PD on S¹ (``^r M_z``
+rotated into ``^b M_x, ^b M_z`` by the pitch) and holds roll level. Positive pitch tips the nose
+down, so the thrust tilts forward (+x body) and pushes the vehicle forward.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rollocli.config import GRAVITY_M_S2, Profile
+from rollocli.control.setpoint import MotionSetpoint
+from rollocli.geometry import (
+    RollingFrame,
+    d_s1,
+    euler_from_quat_xyzw,
+    quat_from_euler_xyzw,
+    rotation_matrix_xyzw,
+    wrap_pi,
+)
+from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
+
+__all__ = ["RollingController", "RollingTerms", "pitch_from_acceleration"]
+
+Vec = NDArray[np.float64]
+
+# Below this feed-forward speed (m/s) its direction is noise and does not set a heading.
+_FF_HEADING_MIN_M_S = 0.05
+
+
+@dataclass(frozen=True)
+class RollingTerms:
+    """Intermediate values of one rolling step, in the paper's symbols.
+
+    Attributes:
+        e_rolling_m: ``^r e_g`` (2,), position error in the rolling frame (zeros without
+            position).
+        v_desired_m_s: ``^r v_x^d``, the position loop's output (clamped).
+        v_feedforward_m_s: ``^r v_x^ff``, the set-point velocity projected on the heading.
+        v_estimate_m_s: ``^r v̂_x``, the estimated velocity projected on the heading.
+        a_x_m_s2: ``^r a_x``, the velocity PI's output.
+        pitch_desired_rad: ``^b θ^d``.
+        yaw_desired_rad: ``^w ψ^d``.
+        thrust_n: collective thrust |F|.
+        pitch_saturated: True when ``a_x m / |F|`` asked for more than the pitch limit.
+    """
+
+    e_rolling_m: Vec
+    v_desired_m_s: float
+    v_feedforward_m_s: float
+    v_estimate_m_s: float
+    a_x_m_s2: float
+    pitch_desired_rad: float
+    yaw_desired_rad: float
+    thrust_n: float
+    pitch_saturated: bool = False
+
+
+def pitch_from_acceleration(
+    a_x_m_s2: float, mass_kg: float, thrust_n: float, pitch_limit_rad: float
+) -> tuple[float, bool]:
+    """Return the paper's acceleration mixer ``θ^d = asin(a_x m / |F|)``, saturated.
+
+    The asin argument is clipped to [-1, 1] (no NaN for any a_x) and θ^d to ±``pitch_limit_rad``.
+
+    Returns:
+        (θ^d in radians, True when the limit or the clip acted).
+    """
+    ratio = a_x_m_s2 * mass_kg / thrust_n if thrust_n > 0.0 else math.copysign(math.inf, a_x_m_s2)
+    saturated = abs(ratio) > math.sin(pitch_limit_rad)
+    pitch = math.asin(min(1.0, max(-1.0, ratio)))
+    return min(max(pitch, -pitch_limit_rad), pitch_limit_rad), saturated
+
+
+class RollingController:
+    """The paper's rolling law: position P, heading on S¹, velocity PI, acceleration mixer.
+
+    Laws (gains from ``profile.controller.rolling``; m is ``profile.mass.total_kg``):
+
+    * position: ``^w e_g = ^w p_g^d − ^w p̂_g``, ``^r e_g = R(ψ)ᵀ ^w e_g`` (the paper writes
+      R(ψ); the rotation meant is world → rolling), ``^r v_x^d = pos_k_p · ^r e_x`` clamped to
+      ±``max_velocity_m_s``. Inside ``position_dead_band_m`` (|^w e_g| below it) ``v_x^d = 0``.
+    * heading: ``ψ^d = atan2(^w e_y, ^w e_x)``; an explicit set-point yaw wins (yaw steps);
+      inside the dead band, or without position, ψ^d holds the explicit or the current yaw.
+      Refinement (not in the paper): in the dead band or without position, a set-point
+      velocity above 0.05 m/s sets ψ^d to its direction so a path can be followed with the
+      error near zero. Optional refinement (``reverse_when_behind``): when the goal is behind
+      (``|d_S1(ψ^d, ψ)| > 90°``) ψ^d turns by π and the vehicle drives backwards instead of
+      turning round (``v_x^d`` is then negative by itself, since ``^r e_x < 0``).
+      The yaw PD ``^r M_z = ψk_p d_S1(ψ^d, ψ) + ψk_d ė_ψ`` runs below the boundary.
+    * velocity PI: ``ė = (v_x^d + v_x^ff) − ^r v̂_x`` (the sum clamped to ±max_velocity),
+      ``a_x = vel_k_d · ė + vel_k_I · χ₁`` (the paper names the P gain k_d). ``χ₁`` integrates
+      ė; its contribution is clamped to ``i_limit`` and it stops integrating while the pitch is
+      saturated in the error's direction (anti-windup).
+    * mixer: ``θ^d = asin(a_x m / |F|)``, clipped as :func:`pitch_from_acceleration` says, at
+      ``profile.rolling_pitch_limit_rad``.
+    * thrust |F|: ``fixed`` holds ``thrust.fixed_n`` (the paper's way); ``adaptive`` (the
+      paper's future work) holds the least thrust the motion needs, see :meth:`adaptive_thrust_n`.
+
+    Output: ``AttitudeTarget(profile=ROLLING)`` with ``q = quat_from_euler_xyzw(0, θ^d, ψ^d)``,
+    ``throttle = |F| / max_thrust_total_n`` and the set-point's yaw-rate feed-forward.
+
+    Args:
+        profile: the vehicle profile.
+        reverse_when_behind: drive backwards to a goal behind instead of turning (off: paper).
+        thrust_mode: ``fixed`` or ``adaptive``; None takes ``controller.rolling.thrust.mode``.
+        thrust_release_s: adaptive only: time constant with which the thrust falls to a lower
+            need (it rises at once), so the set-point does not chatter with the yaw error.
+    """
+
+    def __init__(
+        self,
+        profile: Profile,
+        *,
+        reverse_when_behind: bool = False,
+        thrust_mode: Literal["fixed", "adaptive"] | None = None,
+        thrust_release_s: float = 0.5,
+    ) -> None:
+        self._profile = profile
+        self._gains = profile.controller.rolling
+        self._mass_kg = profile.mass.total_kg
+        self._pitch_limit_rad = profile.rolling_pitch_limit_rad
+        self._nominal_dt_s = 1.0 / profile.rates.controller_hz
+        self._reverse = reverse_when_behind
+        self.thrust_mode: Literal["fixed", "adaptive"] = thrust_mode or self._gains.thrust.mode
+        self._release_s = thrust_release_s
+        self.reset()
+
+    def reset(self) -> None:
+        """Zero the velocity integrator χ₁ and forget the held heading and thrust."""
+        self._chi1_m = 0.0
+        self._last_t_s: float | None = None
+        self._yaw_hold_rad: float | None = None
+        self._thrust_n: float | None = None
+        self._pitch_desired_rad = 0.0
+        self.last_terms: RollingTerms | None = None
+
+    @property
+    def integrator_m(self) -> float:
+        """χ₁, the integral of the velocity error, metres."""
+        return self._chi1_m
+
+    def _dt(self, t_s: float) -> float:
+        if self._last_t_s is None:
+            return self._nominal_dt_s
+        return min(max(t_s - self._last_t_s, 0.0), 5.0 * self._nominal_dt_s)
+
+    def _maybe_reverse(self, yaw_d: float, yaw: float) -> float:
+        if self._reverse and abs(d_s1(yaw_d, yaw)) > math.pi / 2:
+            return wrap_pi(yaw_d + math.pi)
+        return yaw_d
+
+    def _hold(self, yaw: float) -> float:
+        if self._yaw_hold_rad is None:
+            self._yaw_hold_rad = yaw
+        return self._yaw_hold_rad
+
+    def update(
+        self,
+        t_s: float,
+        setpoint: MotionSetpoint,
+        state: StateEstimate,
+        *,
+        use_position: bool | None = None,
+    ) -> AttitudeTarget:
+        """Run one step of the rolling law.
+
+        Args:
+            t_s: time of this step, seconds.
+            setpoint: the motion set-point (x, y of ``p_world_m`` are ``^w p_g^d``).
+            state: the estimate (heading ψ from the body x axis projected on the ground).
+            use_position: track the position; None means ``state.valid and not
+                setpoint.velocity_only`` (localization-free otherwise: only ``^r v_x^ff``).
+
+        Returns:
+            The attitude target (``profile=ROLLING``); the step's values are in ``last_terms``.
+        """
+        g = self._gains
+        dt = self._dt(t_s)
+        self._last_t_s = t_s
+        if use_position is None:
+            use_position = state.valid and not setpoint.velocity_only
+
+        frame = RollingFrame.from_body(state.p_world_m, state.q_wb_xyzw)
+        yaw = frame.yaw_rad
+        v_est = float(frame.world_to_rolling(np.asarray(state.v_world_m_s)[:2])[0])
+        v_ff_world = np.asarray(setpoint.v_world_m_s, dtype=float)[:2]
+        v_ff = float(frame.world_to_rolling(v_ff_world)[0])
+
+        e_world = np.zeros(2)
+        e_rolling = np.zeros(2)
+        tracking = False
+        if use_position:
+            e_world = (
+                np.asarray(setpoint.p_world_m, dtype=float)[:2]
+                - np.asarray(state.p_world_m, dtype=float)[:2]
+            )
+            e_rolling = frame.world_to_rolling(e_world)
+            tracking = float(np.hypot(e_world[0], e_world[1])) >= g.position_dead_band_m
+
+        # Heading ψ^d.
+        if setpoint.yaw_rad is not None:
+            yaw_d = setpoint.yaw_rad
+            self._yaw_hold_rad = yaw_d
+        elif tracking:
+            yaw_d = self._maybe_reverse(math.atan2(e_world[1], e_world[0]), yaw)
+            self._yaw_hold_rad = None
+        elif math.hypot(v_ff_world[0], v_ff_world[1]) > _FF_HEADING_MIN_M_S:
+            yaw_d = self._maybe_reverse(math.atan2(v_ff_world[1], v_ff_world[0]), yaw)
+            self._yaw_hold_rad = None
+        else:
+            yaw_d = self._hold(yaw)
+
+        # Position P (paper eq. 3) and velocity PI (eqs. 7-8).
+        v_max = g.max_velocity_m_s
+        v_d = min(max(g.position.kp * float(e_rolling[0]), -v_max), v_max) if tracking else 0.0
+        v_cmd = min(max(v_d + v_ff, -v_max), v_max)
+        e_dot = v_cmd - v_est
+        a_x = g.velocity.kp * e_dot + g.velocity.ki * self._chi1_m
+
+        thrust_n = self._thrust(a_x, yaw_d, state, dt)
+        pitch_d, saturated = pitch_from_acceleration(
+            a_x, self._mass_kg, thrust_n, self._pitch_limit_rad
+        )
+
+        # Anti-windup: do not integrate further into a saturated pitch.
+        if not (saturated and e_dot * a_x > 0.0):
+            self._chi1_m += e_dot * dt
+        if g.velocity.ki > 0.0:
+            chi_max = g.velocity.i_limit / g.velocity.ki
+            self._chi1_m = min(max(self._chi1_m, -chi_max), chi_max)
+        self._pitch_desired_rad = pitch_d
+
+        yaw_d = wrap_pi(yaw_d)
+        self.last_terms = RollingTerms(
+            e_rolling_m=e_rolling,
+            v_desired_m_s=v_d,
+            v_feedforward_m_s=v_ff,
+            v_estimate_m_s=v_est,
+            a_x_m_s2=a_x,
+            pitch_desired_rad=pitch_d,
+            yaw_desired_rad=yaw_d,
+            thrust_n=thrust_n,
+            pitch_saturated=saturated,
+        )
+        q = quat_from_euler_xyzw(0.0, pitch_d, yaw_d)
+        throttle = min(max(thrust_n / self._profile.rotors.max_thrust_total_n, 0.0), 1.0)
+        return AttitudeTarget(
+            t_s=t_s,
+            q_wb_xyzw=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+            throttle=throttle,
+            yaw_rate_rad_s=setpoint.yaw_rate_rad_s,
+            profile=ControlProfile.ROLLING,
+        )
+
+    def _thrust(self, a_x: float, yaw_d: float, state: StateEstimate, dt: float) -> float:
+        fixed = self._gains.thrust.fixed_n
+        if self.thrust_mode == "fixed":
+            self._thrust_n = fixed
+            return fixed
+        _, pitch, yaw = euler_from_quat_xyzw(state.q_wb_xyzw)
+        w_body = np.asarray(state.w_body_rad_s, dtype=float)
+        yaw_rate = float((rotation_matrix_xyzw(state.q_wb_xyzw) @ w_body)[2])
+        target = self.adaptive_thrust_n(
+            a_x,
+            yaw_error_rad=d_s1(yaw_d, yaw),
+            yaw_rate_rad_s=yaw_rate,
+            pitch_error_rad=self._pitch_desired_rad - pitch,
+            pitch_rate_rad_s=float(w_body[1]),
+            pitch_rad=pitch,
+        )
+        previous = self._thrust_n
+        if previous is None or target >= previous or self._release_s <= 0.0:
+            thrust = target
+        else:
+            thrust = previous + (target - previous) * (1.0 - math.exp(-dt / self._release_s))
+        self._thrust_n = thrust
+        return thrust
+
+    def adaptive_thrust_n(
+        self,
+        a_x_m_s2: float,
+        *,
+        yaw_error_rad: float = 0.0,
+        yaw_rate_rad_s: float = 0.0,
+        pitch_error_rad: float = 0.0,
+        pitch_rate_rad_s: float = 0.0,
+        pitch_rad: float = 0.0,
+    ) -> float:
+        """Return the least collective thrust that gives the commanded motion its authority.
+
+        Model (flat ground, axle through the centre of mass, X quadrotor with rotors at
+        ``(±a, ±a)``, ``a = arm_length / √2``, yaw drag ``k_m`` N·m per N):
+
+        * Force: at the pitch limit θ_max the thrust must push ``m |a_x|`` plus the rolling
+          resistance ``C_rr N`` with the normal force ``N = m g − |F| cos θ_max``:
+          ``|F| sin θ_max ≥ m |a_x| + C_rr (m g − |F| cos θ_max)``, i.e.
+          ``F_force = (m |a_x| + C_rr m g) / (sin θ_max + C_rr cos θ_max)``. In steady
+          rolling the integrator already carries the resistance in a_x, so this counts it
+          twice: a deliberate reserve for starting and slopes.
+        * Moments: the autopilot asks for ``^r M_z = ψk_p |e_ψ| + ψk_d |ψ̇|`` (rotated by the
+          pitch into ``^b M_x = sin θ ^r M_z``, ``^b M_z = cos θ ^r M_z``) and
+          ``^b M_y = θk_p |e_θ| + θk_d |θ̇|``. The X mixer moves each rotor by ``M_x/(4a)``,
+          ``M_y/(4a)`` and ``M_z/(4 k_m)``; no rotor may drop below its idle thrust, so
+          ``F_moment = (|M_x| + |M_y|)/a + |M_z|/k_m + min_thrust_fraction · F_max``
+          (the worst rotor taking all three, a bound that is tight for half the sign patterns).
+        * ``|F| = clip(margin · max(F_force, F_moment), floor_n, fixed_n)``.
+
+        The pitch and yaw integrators below the boundary are not counted: they hold small
+        steady moments (bearings) that the margin covers.
+
+        Args:
+            a_x_m_s2: the velocity PI's ``^r a_x``.
+            yaw_error_rad: ``d_S1(ψ^d, ψ̂)``.
+            yaw_rate_rad_s: ψ̇ (world z rate).
+            pitch_error_rad: θ^d − θ̂ the pitch loop is chasing.
+            pitch_rate_rad_s: θ̇.
+            pitch_rad: θ̂ (for the rotation of ^r M_z into the body).
+
+        Returns:
+            Collective thrust, newtons, in [floor_n, fixed_n].
+        """
+        p = self._profile
+        g = self._gains
+        mass, c_rr = self._mass_kg, p.wheels.rolling_resistance
+        s_max, c_max = math.sin(self._pitch_limit_rad), math.cos(self._pitch_limit_rad)
+        f_force = (mass * abs(a_x_m_s2) + c_rr * mass * GRAVITY_M_S2) / (s_max + c_rr * c_max)
+
+        m_yaw = g.yaw.kp * abs(yaw_error_rad) + g.yaw.kd * abs(yaw_rate_rad_s)
+        m_x = abs(math.sin(pitch_rad)) * m_yaw
+        m_z = abs(math.cos(pitch_rad)) * m_yaw
+        m_y = g.pitch.kp * abs(pitch_error_rad) + g.pitch.kd * abs(pitch_rate_rad_s)
+        a = p.frame.arm_length_m / math.sqrt(2.0)
+        idle = p.rotors.min_thrust_fraction * p.rotors.max_thrust_total_n
+        f_moment = (m_x + m_y) / a + m_z / p.rotors.drag_torque_per_thrust_m + idle
+
+        need = g.thrust.margin * max(f_force, f_moment)
+        return min(max(need, g.thrust.floor_n), g.thrust.fixed_n)
