@@ -1,0 +1,463 @@
+"""ArduPilot DataFlash (.bin, text .log) and MAVLink telemetry (.tlog) through pymavlink.
+
+This is the one module outside ``rollocli/link`` that imports pymavlink: reading logs is not the
+vehicle link, and pymavlink's DFReader and tlog readers are the libraries for these formats.
+
+Time bases: DataFlash ``TimeUS`` (µs) or ``TimeMS`` (ms, old firmware; old ``GPS`` keeps boot
+time in ``T``) since boot, from the first sample read; tlog: the logger's receive time stamp of
+each message, from the first message. Sentinels: DataFlash NaN; MAVLink ``UINT16_MAX`` (65535) and
+−1 mean unknown.
+Old ``CURR`` logs centivolts and centiamps: the scale is checked against ``CurrTot`` (mAh).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pymavlink import DFReader, mavutil
+
+from rollocli.errors import LogError
+from rollocli.logs.geo import lla_to_local_enu
+from rollocli.logs.sanity import charge_scale, clean_current, integrate_charge_mah, sentinel_to_nan
+from rollocli.logs.series import Battery, Contact, FloatArray, LogData, Track
+
+__all__ = ["DATAFLASH_TYPES", "TLOG_TYPES", "read_dataflash", "read_tlog"]
+
+DATAFLASH_TYPES = ["BAT", "CURR", "XKF1", "NKF1", "EKF1", "POS", "GPS", "EV", "MSG"]
+TLOG_TYPES = [
+    "HEARTBEAT",
+    "SYS_STATUS",
+    "BATTERY_STATUS",
+    "LOCAL_POSITION_NED",
+    "GLOBAL_POSITION_INT",
+    "EXTENDED_SYS_STATE",
+]
+
+#: DataFlash fields read per message type (the time field is found per message).
+_DF_FIELDS: dict[str, tuple[str, ...]] = {
+    "BAT": ("Instance", "Volt", "Curr", "CurrTot"),
+    "CURR": ("Volt", "Curr", "CurrTot"),
+    "XKF1": ("C", "PN", "PE", "PD"),
+    "NKF1": ("PN", "PE", "PD"),
+    "EKF1": ("PN", "PE", "PD"),
+    "POS": ("Lat", "Lng", "RelOriginAlt", "RelHomeAlt"),
+    "GPS": ("Status", "Lat", "Lng", "RelAlt"),
+    "EV": ("Id",),
+}
+
+# ArduPilot LogEvent ids for the land detector.
+_EV_STATE = {
+    17: "transition",
+    18: "ground",
+    28: "air",
+}  # LAND_COMPLETE_MAYBE, LAND_COMPLETE, NOT_LANDED
+# MAV_TYPE values that are not the vehicle: GCS, onboard controller, gimbal, ADS-B, camera, …
+_NOT_VEHICLE = {6, 18, 26, 27, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45}
+_MAV_AUTOPILOT_INVALID = 8
+_MAV_TYPE_NAMES = {
+    1: "fixed wing",
+    2: "quadrotor",
+    4: "helicopter",
+    10: "ground rover",
+    12: "submarine",
+    13: "hexarotor",
+    14: "octorotor",
+}
+_LANDED_STATE = {1: "ground", 2: "air", 3: "transition", 4: "transition"}
+
+
+def _time_s(msg: Any, kind: str) -> float | None:
+    if kind == "GPS" and hasattr(msg, "T") and not hasattr(msg, "TimeUS"):
+        return float(msg.T) / 1e3  # old GPS: TimeMS is GPS time of week, T is boot time
+    value = getattr(msg, "TimeUS", None)
+    if value is not None:
+        return float(value) / 1e6
+    value = getattr(msg, "TimeMS", None)
+    return None if value is None else float(value) / 1e3
+
+
+def read_dataflash(path: Path, shown: str, text: bool = False) -> LogData:
+    """Read an ArduPilot DataFlash log (binary or text) into the normalised series.
+
+    Raises:
+        LogError: pymavlink cannot open the file.
+    """
+    rows: dict[str, list[tuple[float, ...]]] = defaultdict(list)
+    firmware: str | None = None
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        try:
+            reader: Any = (
+                DFReader.DFReader_text(str(path)) if text else DFReader.DFReader_binary(str(path))
+            )
+            while True:
+                msg = reader.recv_match(type=DATAFLASH_TYPES)
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == "MSG":
+                    message = str(getattr(msg, "Message", ""))
+                    if firmware is None and message.startswith(("Ardu", "APM:")):
+                        firmware = message
+                    continue
+                t_s = _time_s(msg, kind)
+                if t_s is None:
+                    continue
+                rows[kind].append(
+                    (t_s, *(float(getattr(msg, f, np.nan)) for f in _DF_FIELDS[kind]))
+                )
+        except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error()) as exc:
+            raise LogError(shown, f"not a readable DataFlash log ({type(exc).__name__})") from None
+    chatter = sink.getvalue()
+    leftover = 0 if text else int(reader.data_len - reader.offset)
+    partial = leftover > 3 or any(
+        word in chatter for word in ("bad header", "Skipped", "Failed to parse", "out of data")
+    )
+    arrays = {k: np.array(v, dtype=float) for k, v in rows.items() if v}
+    if not arrays:
+        raise LogError(shown, "no BAT, CURR, position or GPS messages: nothing to analyse")
+    t0 = min(float(a[:, 0].min()) for a in arrays.values())
+    for a in arrays.values():
+        a[:, 0] -= t0
+    notes: list[str] = []
+    if partial:
+        notes.append("the log is truncated or corrupt: only the readable messages were used")
+    batteries = _df_batteries(arrays, notes)
+    track = _df_track(arrays, notes)
+    contact = None
+    if "EV" in arrays:
+        ev = arrays["EV"]
+        keep = np.isin(ev[:, 1], list(_EV_STATE))
+        if keep.any():
+            contact = Contact(
+                t_s=ev[keep, 0],
+                state=np.array([_EV_STATE[int(i)] for i in ev[keep, 1]], dtype="<U10"),
+                source="EV LAND_COMPLETE/LAND_COMPLETE_MAYBE/NOT_LANDED",
+            )
+    last = max(float(a[:, 0].max()) for a in arrays.values())
+    return LogData(
+        format="dataflash",
+        path=shown,
+        vehicle=firmware,
+        duration_s=last,
+        batteries=batteries,
+        track=track,
+        contact=contact,
+        notes=tuple(notes),
+        partial=partial,
+    )
+
+
+def struct_error() -> type[Exception]:
+    """Return ``struct.error`` (pymavlink lets it escape on some corrupt records)."""
+    import struct  # noqa: PLC0415
+
+    return struct.error
+
+
+def _df_batteries(arrays: dict[str, FloatArray], notes: list[str]) -> tuple[Battery, ...]:
+    out: list[Battery] = []
+    if "BAT" in arrays:
+        bat = arrays["BAT"]
+        instances = bat[:, 1]
+        instances = np.where(np.isnan(instances), 0.0, instances)
+        for inst in np.unique(instances):
+            rows = bat[instances == inst]
+            name = f"BAT[{int(inst)}]"
+            current, fixes = clean_current(sentinel_to_nan(rows[:, 3], []), name)
+            notes.extend(fixes)
+            consumed = sentinel_to_nan(rows[:, 4], [])
+            if fixes and "flipped" in fixes[-1]:
+                consumed = -consumed
+            out.append(
+                Battery(
+                    name=name,
+                    t_s=rows[:, 0],
+                    voltage_v=sentinel_to_nan(rows[:, 2], [0.0]),
+                    current_a=current,
+                    consumed_mah=consumed,
+                    fields=("BAT.Volt", "BAT.Curr", "BAT.CurrTot"),
+                )
+            )
+    elif "CURR" in arrays:
+        curr = arrays["CURR"]
+        t_s, volt, amps, total = curr[:, 0], curr[:, 1], curr[:, 2], curr[:, 3]
+        scale = charge_scale(t_s, amps, total)
+        if scale is None:
+            # No counter to tell: old firmware logged integers in centi-units.
+            scale = 0.01 if np.nanmedian(volt) > 100.0 else 1.0
+            why = "no usable CurrTot; judged from the voltage's size"
+        else:
+            integral_mah = integrate_charge_mah(t_s, amps * scale)
+            why = (
+                f"checked against CurrTot: ∫I dt = {integral_mah:.0f} mAh, "
+                f"counter rose {total[-1] - total[0]:.0f} mAh"
+            )
+        if scale != 1.0:
+            notes.append(f"CURR: Volt and Curr in centivolts and centiamps ({why})")
+        current, fixes = clean_current(sentinel_to_nan(amps * scale, []), "CURR")
+        notes.extend(fixes)
+        out.append(
+            Battery(
+                name="CURR",
+                t_s=t_s,
+                voltage_v=sentinel_to_nan(volt * scale, [0.0]),
+                current_a=current,
+                consumed_mah=total,
+                fields=("CURR.Volt", "CURR.Curr", "CURR.CurrTot"),
+            )
+        )
+    else:
+        notes.append("no BAT or CURR messages: no current sensor in this log")
+    return tuple(out)
+
+
+def _df_track(arrays: dict[str, FloatArray], notes: list[str]) -> Track | None:
+    for kind in ("XKF1", "NKF1", "EKF1"):
+        if kind not in arrays:
+            continue
+        rows = arrays[kind]
+        if kind == "XKF1":
+            rows = rows[np.nan_to_num(rows[:, 1]) == 0.0][:, [0, 2, 3, 4]]  # the primary core
+        north, east, down = rows[:, 1].copy(), rows[:, 2].copy(), rows[:, 3]
+        if np.all(north == 0.0) and np.all(east == 0.0):
+            notes.append(f"{kind}: PN and PE are 0 throughout: no horizontal position")
+            north[:] = np.nan
+            east[:] = np.nan
+        return Track(
+            t_s=rows[:, 0],
+            p_enu_m=np.stack([east, north, -down], axis=1),
+            source=f"{kind}.PN/PE/PD (NED → ENU)",
+        )
+    if "POS" in arrays:
+        pos = arrays["POS"]
+        up = pos[:, 3] if np.isfinite(pos[:, 3]).any() else pos[:, 4]
+        lat = sentinel_to_nan(pos[:, 1], [0.0])
+        return Track(
+            t_s=pos[:, 0],
+            p_enu_m=lla_to_local_enu(lat, pos[:, 2], up),
+            source="POS.Lat/Lng/RelOriginAlt",
+        )
+    if "GPS" in arrays:
+        gps = arrays["GPS"]
+        fix = gps[:, 1] >= 3  # 3D fix
+        lat = np.where(fix, gps[:, 2], np.nan)
+        if not fix.all():
+            notes.append(f"GPS: {int((~fix).sum())} samples without a 3D fix ignored")
+        return Track(
+            t_s=gps[:, 0],
+            p_enu_m=lla_to_local_enu(lat, gps[:, 3], gps[:, 4]),
+            source="GPS.Lat/Lng/RelAlt (3D fix only)",
+        )
+    notes.append("no position messages (XKF1, POS, GPS): distance unknown")
+    return None
+
+
+def read_tlog(path: Path, shown: str) -> LogData:
+    """Read a MAVLink telemetry log, keeping only the vehicle's own messages.
+
+    A tlog may hold several MAVLink sources (ground station, camera, companion computer): the
+    vehicle is the source whose HEARTBEAT is an autopilot of a vehicle type, and the one with the
+    most messages among those.
+
+    Raises:
+        LogError: pymavlink cannot read the file, or it holds no vehicle heartbeat.
+    """
+    messages: list[tuple[int, int, str, float, Any]] = []
+    sink = io.StringIO()
+    with contextlib.redirect_stdout(sink), contextlib.redirect_stderr(sink):
+        try:
+            if path.suffix.lower() == ".tlog":
+                link: Any = mavutil.mavlink_connection(str(path))
+            else:
+                link = mavutil.mavlogfile(str(path), robust_parsing=True)
+            types = [*TLOG_TYPES, "BAD_DATA"]
+            present = getattr(link, "name_to_id", None)  # mavmmaplog indexes the file first
+            if present is not None:
+                # Decode only what is used: BATTERY_STATUS supersedes SYS_STATUS, local position
+                # supersedes the global one (decoding dominates the time).
+                if "BATTERY_STATUS" in present:
+                    types.remove("SYS_STATUS")
+                if "LOCAL_POSITION_NED" in present:
+                    types.remove("GLOBAL_POSITION_INT")
+            while True:
+                msg = link.recv_match(type=types)
+                if msg is None:
+                    break
+                messages.append(
+                    (
+                        msg.get_srcSystem(),
+                        msg.get_srcComponent(),
+                        msg.get_type(),
+                        float(msg._timestamp),
+                        msg,
+                    )
+                )
+        except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error()) as exc:
+            raise LogError(shown, f"not a readable MAVLink log ({type(exc).__name__})") from None
+    bad = sum(1 for m in messages if m[2] == "BAD_DATA")
+    messages = [m for m in messages if m[2] != "BAD_DATA"]
+    if not messages:
+        raise LogError(shown, "no MAVLink messages rollo uses (HEARTBEAT, SYS_STATUS, …)")
+    heartbeats: Counter[tuple[int, int]] = Counter()
+    kinds: dict[tuple[int, int], tuple[int, int]] = {}
+    for sysid, compid, kind, _, msg in messages:
+        if kind == "HEARTBEAT":
+            heartbeats[(sysid, compid)] += 1
+            kinds[(sysid, compid)] = (int(msg.type), int(msg.autopilot))
+    counts = Counter((m[0], m[1]) for m in messages)
+    candidates = [
+        src
+        for src, (mav_type, autopilot) in kinds.items()
+        if mav_type not in _NOT_VEHICLE and autopilot != _MAV_AUTOPILOT_INVALID
+    ]
+    if not candidates:
+        raise LogError(shown, "no vehicle heartbeat (only ground stations or peripherals)")
+    vehicle_src = max(candidates, key=lambda s: counts[s])
+    t0 = min(m[3] for m in messages)
+    mine = [(kind, t - t0, msg) for s, c, kind, t, msg in messages if (s, c) == vehicle_src]
+    notes: list[str] = []
+    others = sorted(src for src in counts if src != vehicle_src)
+    mav_type, autopilot = kinds[vehicle_src]
+    vehicle = (
+        f"MAVLink system {vehicle_src[0]} component {vehicle_src[1]} "
+        f"({'ArduPilot' if autopilot == 3 else 'PX4' if autopilot == 12 else 'autopilot'} "
+        f"{_MAV_TYPE_NAMES.get(mav_type, f'type {mav_type}')})"
+    )
+    if others:
+        listed = ", ".join(
+            f"{s}/{c}" + (f" (type {kinds[(s, c)][0]})" if (s, c) in kinds else "")
+            for s, c in others
+        )
+        notes.append(
+            f"{len(others) + 1} MAVLink sources; using {vehicle_src[0]}/{vehicle_src[1]}, "
+            f"ignoring {listed}"
+        )
+    if bad:
+        notes.append(f"{bad} corrupt MAVLink packets skipped")
+    batteries = _tlog_batteries(mine, notes)
+    track = _tlog_track(mine, notes)
+    states = [
+        (t, _LANDED_STATE.get(int(m.landed_state))) for k, t, m in mine if k == "EXTENDED_SYS_STATE"
+    ]
+    states = [(t, s) for t, s in states if s is not None]
+    contact = None
+    if states:
+        contact = Contact(
+            t_s=np.array([t for t, _ in states]),
+            state=np.array([s for _, s in states], dtype="<U10"),
+            source="EXTENDED_SYS_STATE.landed_state",
+        )
+    last = max(m[3] for m in messages) - t0
+    return LogData(
+        format="tlog",
+        path=shown,
+        vehicle=vehicle,
+        duration_s=last,
+        batteries=batteries,
+        track=track,
+        contact=contact,
+        notes=tuple(notes),
+        partial=bad > 0,
+    )
+
+
+def _tlog_batteries(mine: list[tuple[str, float, Any]], notes: list[str]) -> tuple[Battery, ...]:
+    packs: dict[int, list[tuple[float, float, float, float]]] = defaultdict(list)
+    for kind, t, msg in mine:
+        if kind != "BATTERY_STATUS":
+            continue
+        cells = [
+            v
+            for v in list(msg.voltages) + list(getattr(msg, "voltages_ext", []) or [])
+            if v not in (65535, 0)
+        ]
+        # ArduPilot puts 65534 in cells it cannot tell apart when the total exceeds 65.5 V.
+        volt = sum(cells) / 1e3 if cells else np.nan
+        current = np.nan if msg.current_battery == -1 else msg.current_battery / 100.0
+        consumed = np.nan if msg.current_consumed == -1 else float(msg.current_consumed)
+        packs[int(msg.id)].append((t, volt, current, consumed))
+    out: list[Battery] = []
+    for pack_id, rows in sorted(packs.items()):
+        arr = np.array(rows, dtype=float)
+        if not np.isfinite(arr[:, 1]).any():
+            continue
+        name = f"BATTERY_STATUS[{pack_id}]"
+        unknown = int((~np.isfinite(arr[:, 1])).sum() + (~np.isfinite(arr[:, 2])).sum())
+        if unknown:
+            notes.append(f"{name}: {unknown} unknown values (65535 / −1) dropped")
+        current, fixes = clean_current(arr[:, 2], name)
+        notes.extend(fixes)
+        out.append(
+            Battery(
+                name=name,
+                t_s=arr[:, 0],
+                voltage_v=arr[:, 1],
+                current_a=current,
+                consumed_mah=arr[:, 3],
+                fields=(
+                    "BATTERY_STATUS.voltages",
+                    "BATTERY_STATUS.current_battery",
+                    "BATTERY_STATUS.current_consumed",
+                ),
+            )
+        )
+    if out:
+        return tuple(out)
+    rows2 = [
+        (
+            t,
+            np.nan if m.voltage_battery in (65535, 0) else m.voltage_battery / 1e3,
+            np.nan if m.current_battery == -1 else m.current_battery / 100.0,
+        )
+        for k, t, m in mine
+        if k == "SYS_STATUS"
+    ]
+    if not rows2:
+        notes.append("no SYS_STATUS or BATTERY_STATUS: no current sensor in this log")
+        return ()
+    arr = np.array(rows2, dtype=float)
+    unknown = int((~np.isfinite(arr[:, 1:])).sum())
+    if unknown:
+        notes.append(f"SYS_STATUS: {unknown} unknown values (65535 / −1) dropped")
+    current, fixes = clean_current(arr[:, 2], "SYS_STATUS")
+    notes.extend(fixes)
+    return (
+        Battery(
+            name="SYS_STATUS",
+            t_s=arr[:, 0],
+            voltage_v=arr[:, 1],
+            current_a=current,
+            fields=("SYS_STATUS.voltage_battery", "SYS_STATUS.current_battery"),
+        ),
+    )
+
+
+def _tlog_track(mine: list[tuple[str, float, Any]], notes: list[str]) -> Track | None:
+    local = [(t, m.y, m.x, -m.z) for k, t, m in mine if k == "LOCAL_POSITION_NED"]
+    if local:
+        arr = np.array(local, dtype=float)
+        return Track(
+            t_s=arr[:, 0],
+            p_enu_m=arr[:, 1:],
+            source="LOCAL_POSITION_NED.x/y/z (NED → ENU)",
+        )
+    fixes = [
+        (t, m.lat / 1e7 if m.lat or m.lon else np.nan, m.lon / 1e7, m.relative_alt / 1e3)
+        for k, t, m in mine
+        if k == "GLOBAL_POSITION_INT"
+    ]
+    if fixes:
+        arr = np.array(fixes, dtype=float)
+        return Track(
+            t_s=arr[:, 0],
+            p_enu_m=lla_to_local_enu(arr[:, 1], arr[:, 2], arr[:, 3]),
+            source="GLOBAL_POSITION_INT.lat/lon/relative_alt",
+        )
+    notes.append("no LOCAL_POSITION_NED or GLOBAL_POSITION_INT: distance unknown")
+    return None

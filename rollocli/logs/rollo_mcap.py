@@ -1,0 +1,106 @@
+"""rollo's own MCAP recordings, through :func:`rollocli.recording.read_run`.
+
+Channels: ``/rollo/battery`` (V, A positive discharging, null unknown), ``/rollo/mode`` (the mode
+manager's state: the mode is logged, not inferred), ``/rollo/state/truth`` (simulator) or
+``/rollo/state/estimate`` (ENU, with ``valid``). Time base: the recording's ``t_s``, from its first
+sample.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from rollocli.errors import LogError, RecordingError
+from rollocli.logs.sanity import clean_current, sentinel_to_nan
+from rollocli.logs.series import Battery, LogData, Mode, Modes, Track
+from rollocli.recording import (
+    TOPIC_BATTERY,
+    TOPIC_MODE,
+    TOPIC_STATE_ESTIMATE,
+    TOPIC_STATE_TRUTH,
+    read_run,
+)
+
+__all__ = ["read_rollo_mcap"]
+
+_MODE_OF = {
+    "rolling": Mode.ROLLING.value,
+    "flying": Mode.FLYING.value,
+    "taking_off": Mode.TRANSITION.value,
+    "landing": Mode.TRANSITION.value,
+}
+
+
+def read_rollo_mcap(path: Path, shown: str) -> LogData:
+    """Read a rollo recording into the normalised series.
+
+    Raises:
+        LogError: the recording cannot be read or has none of rollo's battery/state channels.
+    """
+    wanted = [TOPIC_BATTERY, TOPIC_MODE, TOPIC_STATE_TRUTH, TOPIC_STATE_ESTIMATE]
+    try:
+        run = read_run(path, topics=wanted)
+        columns = {topic: run.channel(topic) for topic in wanted if topic in run.topics}
+    except RecordingError as exc:
+        raise LogError(shown, str(exc).removeprefix(f"{path}: ")) from None
+    if TOPIC_BATTERY not in columns and not {TOPIC_STATE_TRUTH, TOPIC_STATE_ESTIMATE} & set(
+        columns
+    ):
+        raise LogError(shown, "a rollo recording without /rollo/battery or /rollo/state channels")
+    t0 = min(float(np.min(c["t_s"])) for c in columns.values() if len(c["t_s"]))
+    last = max(float(np.max(c["t_s"])) for c in columns.values() if len(c["t_s"]))
+    notes: list[str] = []
+    batteries: tuple[Battery, ...] = ()
+    if TOPIC_BATTERY in columns:
+        bat = columns[TOPIC_BATTERY]
+        current, fixes = clean_current(sentinel_to_nan(bat["current_a"], []), TOPIC_BATTERY)
+        notes.extend(fixes)
+        batteries = (
+            Battery(
+                name=TOPIC_BATTERY,
+                t_s=bat["t_s"] - t0,
+                voltage_v=sentinel_to_nan(bat["voltage_v"], []),
+                current_a=current,
+                fields=(f"{TOPIC_BATTERY}.voltage_v", f"{TOPIC_BATTERY}.current_a"),
+            ),
+        )
+    else:
+        notes.append("no /rollo/battery channel: no current sensor in this log")
+    track = None
+    for topic in (TOPIC_STATE_TRUTH, TOPIC_STATE_ESTIMATE):
+        if topic in columns:
+            state = columns[topic]
+            p = np.array(state["p_world_m"], dtype=float).reshape(-1, 3)
+            if "valid" in state:
+                p[~state["valid"].astype(bool)] = np.nan
+            track = Track(
+                t_s=state["t_s"] - t0, p_enu_m=p, source=f"{topic}.p_world_m (valid only)"
+            )
+            break
+    modes = None
+    if TOPIC_MODE in columns:
+        raw = columns[TOPIC_MODE]["mode"]
+        known = np.isin(raw, list(_MODE_OF))
+        if known.any():
+            modes = Modes(
+                t_s=columns[TOPIC_MODE]["t_s"][known] - t0,
+                mode=np.array([_MODE_OF[str(m)] for m in raw[known]], dtype="<U10"),
+                source=f"{TOPIC_MODE}.mode (taking_off/landing as transition)",
+                inferred=False,
+            )
+    if run.partial:
+        notes.append("the recording is truncated or damaged: only the readable part was used")
+    profile = run.metadata.get("profile") or None
+    return LogData(
+        format="rollo-mcap",
+        path=shown,
+        vehicle=f"rollo run, profile {profile}" if profile else "rollo run",
+        duration_s=last - t0,
+        batteries=batteries,
+        track=track,
+        modes=modes,
+        notes=tuple(notes),
+        partial=run.partial,
+    )
