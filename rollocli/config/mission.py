@@ -1,0 +1,760 @@
+"""Missions: the world, the start pose, goals or laps, and the options of one run.
+
+A mission is a YAML file (``missions/test_course.yaml``) validated into :class:`Mission`, a tree of
+frozen dataclasses, exactly like a profile. Loading checks what the file alone can tell (unknown
+keys, types, a start outside the world, a goal inside a wall); :meth:`Mission.check_against` then
+checks the mission against a vehicle profile (clearance with the vehicle's width and the mission's
+safety buffer, reachability on the ground and in the air) and :meth:`Mission.warnings` lists what
+is legal but worth knowing (a tunnel too low to take off in).
+
+World frame ENU, floor at z = 0. Solids are boxes standing on ``base_m`` (0 for the floor), given
+either by a centre and a size (with an optional yaw) or, for walls, by the two end points of the
+centre line and a thickness.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy import ndimage
+
+from rollocli.config.loader import load_yaml_mapping, resolve
+from rollocli.config.profile import Profile
+from rollocli.config.schema import build, nonneg, positive, spec
+from rollocli.errors import ConfigError
+from rollocli.geometry import Box
+
+__all__ = [
+    "CEILING_THICKNESS_M",
+    "DEFAULT_WALL_THICKNESS_M",
+    "Envelope",
+    "Laps",
+    "LocalizationFailure",
+    "Mission",
+    "Mobility",
+    "Obstacle",
+    "Solid",
+    "Start",
+    "Waypoint",
+    "World",
+    "load_mission",
+]
+
+#: The ceiling is a slab of this thickness whose underside is at ``world.ceiling_m``.
+CEILING_THICKNESS_M = 0.1
+#: Thickness of a wall given by end points when the file does not say.
+DEFAULT_WALL_THICKNESS_M = 0.1
+#: Cell size of the reachability rasters: horizontal and vertical.
+_CELL_XY_M = 0.05
+_CELL_Z_M = 0.1
+_EPS = 1e-9
+
+Mask = npt.NDArray[np.bool_]
+Floats = npt.NDArray[np.float64]
+
+
+class Mobility(enum.Enum):
+    """Which ways of moving a mission allows."""
+
+    HYBRID = "hybrid"
+    ROLL_ONLY = "roll-only"
+    FLY_ONLY = "fly-only"
+
+
+@dataclass(frozen=True, kw_only=True)
+class Solid:
+    """A solid box of the world: a wall, a box, an obstacle or a platform.
+
+    Give either ``center_m`` and ``size_m`` (with an optional ``yaw_deg``), or ``from_m`` and
+    ``to_m``: the end points of the centre line (a wall), with ``thickness_m``. A wall given by end
+    points is extended by half its thickness at each end, so walls sharing an end point close the
+    corner.
+    """
+
+    center_m: tuple[float, float] | None = spec(default=None, doc="centre x, y")
+    size_m: tuple[float, float] | None = spec(positive, default=None, doc="extent along own x, y")
+    yaw_deg: float = spec(default=0.0, doc="rotation about world z (centre form only)")
+    from_m: tuple[float, float] | None = spec(default=None, doc="one end of the centre line")
+    to_m: tuple[float, float] | None = spec(default=None, doc="the other end")
+    thickness_m: float | None = spec(positive, default=None, doc="end-point form; default 0.1")
+    height_m: float = spec(positive, doc="vertical extent")
+    base_m: float = spec(nonneg, default=0.0, doc="height of the underside above the floor")
+    removable: bool = spec(default=False, doc="left out when the mission runs without obstacles")
+    prior: bool = spec(default=True, doc="in the prior map (false: only the lidar finds it)")
+
+    def _validate(self, path: str, prefix: str) -> None:
+        centred = self.center_m is not None or self.size_m is not None
+        segment = self.from_m is not None or self.to_m is not None
+        if centred and segment:
+            raise ConfigError(path, prefix, "expected center_m and size_m, or from_m and to_m")
+        if segment:
+            if self.from_m is None or self.to_m is None:
+                missing = "from_m" if self.from_m is None else "to_m"
+                raise ConfigError(path, f"{prefix}.{missing}", "missing (required with the other)")
+            if math.dist(self.from_m, self.to_m) <= 0:
+                raise ConfigError(path, f"{prefix}.to_m", "expected a point other than from_m")
+            if self.yaw_deg != 0.0:
+                raise ConfigError(
+                    path, f"{prefix}.yaw_deg", "expected no yaw with from_m/to_m (they set it)"
+                )
+            return
+        if self.center_m is None or self.size_m is None:
+            missing = "center_m" if self.center_m is None else "size_m"
+            raise ConfigError(path, f"{prefix}.{missing}", "missing (required)")
+        if self.thickness_m is not None:
+            raise ConfigError(
+                path, f"{prefix}.thickness_m", "expected only with from_m/to_m (use size_m)"
+            )
+
+    @property
+    def top_m(self) -> float:
+        """Height of the top face above the floor."""
+        return self.base_m + self.height_m
+
+    def box(self, name: str) -> Box:
+        """Return this solid as a :class:`~rollocli.geometry.Box` named ``name``."""
+        z = self.base_m + self.height_m / 2.0
+        if self.from_m is not None and self.to_m is not None:
+            (x0, y0), (x1, y1) = self.from_m, self.to_m
+            thickness = self.thickness_m or DEFAULT_WALL_THICKNESS_M
+            length = math.hypot(x1 - x0, y1 - y0) + thickness
+            return Box(
+                center_m=((x0 + x1) / 2.0, (y0 + y1) / 2.0, z),
+                size_m=(length, thickness, self.height_m),
+                yaw_rad=math.atan2(y1 - y0, x1 - x0),
+                name=name,
+                removable=self.removable,
+            )
+        assert self.center_m is not None
+        assert self.size_m is not None
+        return Box(
+            center_m=(self.center_m[0], self.center_m[1], z),
+            size_m=(self.size_m[0], self.size_m[1], self.height_m),
+            yaw_rad=math.radians(self.yaw_deg),
+            name=name,
+            removable=self.removable,
+        )
+
+
+@dataclass(frozen=True, kw_only=True)
+class Obstacle(Solid):
+    """A solid in the way on the floor; removable unless it says otherwise."""
+
+    removable: bool = spec(default=True, doc="left out when the mission runs without obstacles")
+
+
+@dataclass(frozen=True)
+class World:
+    """The world: its bounds, a ceiling, and its solids.
+
+    Walls, boxes and obstacles are obstacles; platforms are boxes meant to be landed on and rolled
+    along (their top is a support, see :attr:`Waypoint.z_m`).
+    """
+
+    x_m: tuple[float, float] = spec(doc="x range of the world, min and max")
+    y_m: tuple[float, float] = spec(doc="y range of the world, min and max")
+    height_m: float = spec(positive, doc="top of the world; the floor is z = 0")
+    ceiling_m: float | None = spec(positive, default=None, doc="underside of a cover, or none")
+    walls: tuple[Solid, ...] = spec(default=())
+    boxes: tuple[Solid, ...] = spec(default=(), doc="other solids, e.g. a tunnel's roof")
+    obstacles: tuple[Obstacle, ...] = spec(default=())
+    platforms: tuple[Solid, ...] = spec(default=())
+
+    def _validate(self, path: str, prefix: str) -> None:
+        for axis in ("x_m", "y_m"):
+            lo, hi = getattr(self, axis)
+            if hi <= lo:
+                raise ConfigError(
+                    path, f"{prefix}.{axis}", f"expected min < max, got [{lo:g}, {hi:g}]"
+                )
+        if self.ceiling_m is not None and self.ceiling_m + CEILING_THICKNESS_M > self.height_m:
+            raise ConfigError(
+                path,
+                f"{prefix}.ceiling_m",
+                f"expected at most height_m - {CEILING_THICKNESS_M:g} = "
+                f"{self.height_m - CEILING_THICKNESS_M:g} (room for the ceiling slab), "
+                f"got {self.ceiling_m:g}",
+            )
+
+
+@dataclass(frozen=True)
+class Start:
+    """The start pose. The vehicle stands on the floor, or on the platform under (x, y)."""
+
+    x_m: float
+    y_m: float
+    yaw_deg: float = spec(default=0.0, doc="heading, counter-clockwise from +x (east)")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A place to reach within the mission's ``tolerance_m``.
+
+    ``z_m`` is the top of the platform the waypoint is on; leave it out for the floor.
+    """
+
+    x_m: float
+    y_m: float
+    z_m: float | None = spec(nonneg, default=None, doc="top of the platform it is on")
+
+
+@dataclass(frozen=True)
+class Laps:
+    """A loop of waypoints driven ``count`` times; the loop closes from the last to the first."""
+
+    waypoints: tuple[Waypoint, ...]
+    count: int = spec(positive, default=1)
+
+    def _validate(self, path: str, prefix: str) -> None:
+        if len(self.waypoints) < 2:
+            raise ConfigError(
+                path,
+                f"{prefix}.waypoints",
+                f"expected at least 2 waypoints, got {len(self.waypoints)}",
+            )
+
+
+@dataclass(frozen=True)
+class LocalizationFailure:
+    """An interval of simulated time during which the position estimate is lost."""
+
+    start_s: float = spec(nonneg)
+    duration_s: float = spec(positive)
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """What of the vehicle the mission checks need: its width and height when resting.
+
+    Attributes:
+        half_width_m: half the widest extent in the horizontal plane (wheels or propellers).
+        height_m: from the lowest point (the wheels' contact) to the top when resting.
+        centre_height_m: height of the centre of mass above the support when resting.
+        takeoff_clearance_m: the profile's down clearance that ends a take-off.
+    """
+
+    half_width_m: float
+    height_m: float
+    centre_height_m: float
+    takeoff_clearance_m: float
+
+    @classmethod
+    def from_profile(cls, profile: Profile) -> Envelope:
+        """Take the envelope from a profile: wheels ``track_m/2 + width_m/2``, rotors, body."""
+        rotor_reach = profile.frame.arm_length_m / math.sqrt(2.0)
+        rotor_reach += profile.rotors.prop_diameter_m / 2.0
+        half_width = max(rotor_reach, profile.frame.body_size_m[1] / 2.0)
+        height = profile.frame.body_size_m[2]
+        centre = height / 2.0
+        if profile.has_wheels:
+            wheels = profile.wheels
+            half_width = max(half_width, wheels.track_m / 2.0 + wheels.width_m / 2.0)
+            height = max(height, 2.0 * profile.wheels.radius_m)
+            centre = profile.wheels.radius_m
+        return cls(half_width, height, centre, profile.controller.mode.takeoff_clearance_m)
+
+    @property
+    def width_m(self) -> float:
+        """Full width."""
+        return 2.0 * self.half_width_m
+
+    def takeoff_room_m(self, buffer_m: float) -> float:
+        """Room a take-off needs above its support: clearance + the vehicle above its centre."""
+        return self.takeoff_clearance_m + (self.height_m - self.centre_height_m) + buffer_m
+
+
+@dataclass(frozen=True)
+class _Solid:
+    """A solid with where it came from in the file."""
+
+    field: str
+    box: Box
+    base_m: float
+    top_m: float
+    prior: bool
+    platform: bool
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated mission.
+
+    Exactly one of ``goals`` and ``laps`` is given. ``source`` is the file as the user named it
+    (for messages); it is not a key of the file.
+    """
+
+    name: str
+    world: World
+    start: Start
+    description: str = spec(default="")
+    goals: tuple[Waypoint, ...] = spec(default=())
+    laps: Laps | None = spec(default=None)
+    mobility: Mobility = spec(default=Mobility.HYBRID)
+    obstacles: bool = spec(default=True, doc="removable obstacles in (true) or out (false)")
+    known_map: bool = spec(default=True, doc="a prior map (true) or everything discovered")
+    time_limit_s: float = spec(positive, default=300.0)
+    tolerance_m: float = spec(positive, default=0.3, doc="distance that counts as reaching a goal")
+    safety_buffer_m: float = spec(nonneg, default=0.1, doc="kept beyond the vehicle's half-width")
+    localization_failures: tuple[LocalizationFailure, ...] = spec(default=())
+    schema: str = spec(default="rollo.mission/1")
+    source: str = dataclasses.field(default="", init=False, compare=False, repr=False)
+
+    # ---------------------------------------------------------------- validation of the file alone
+
+    def _validate(self, path: str, prefix: str) -> None:
+        object.__setattr__(self, "source", path)
+        if self.schema != "rollo.mission/1":
+            raise ConfigError(path, "schema", f"expected rollo.mission/1, got {self.schema!r}")
+        if self.goals and self.laps is not None:
+            raise ConfigError(path, "laps", "expected goals or laps, not both")
+        if not self.goals and self.laps is None:
+            raise ConfigError(path, "goals", "missing (required): give goals or laps")
+        previous_end_s = -math.inf
+        for i, failure in enumerate(self.localization_failures):
+            if failure.start_s < previous_end_s:
+                raise ConfigError(
+                    path,
+                    f"localization_failures[{i}].start_s",
+                    f"expected at least the end of the one before ({previous_end_s:g} s), "
+                    f"got {failure.start_s:g}",
+                )
+            if failure.start_s >= self.time_limit_s:
+                raise ConfigError(
+                    path,
+                    f"localization_failures[{i}].start_s",
+                    f"expected before time_limit_s ({self.time_limit_s:g}), "
+                    f"got {failure.start_s:g}",
+                )
+            previous_end_s = failure.start_s + failure.duration_s
+        self._check_point("start", self.start.x_m, self.start.y_m)
+        for where, point in self._points():
+            self._check_point(where, point.x_m, point.y_m)
+            if point.z_m is not None:
+                self._check_support(where, point)
+
+    def _check_point(self, where: str, x: float, y: float) -> None:
+        (x0, x1), (y0, y1) = self.world.x_m, self.world.y_m
+        if not (x0 <= x <= x1 and y0 <= y <= y1):
+            raise ConfigError(
+                self.source,
+                where,
+                f"outside the world: ({x:g}, {y:g}) is not within "
+                f"x {x0:g}..{x1:g} m, y {y0:g}..{y1:g} m",
+            )
+        z = self._support_m(x, y)
+        for solid in self._solids():
+            if solid.base_m <= z + _EPS < solid.top_m and _distance_xy(solid.box, x, y) <= 0.0:
+                raise ConfigError(self.source, where, f"inside {solid.box.name}")
+
+    def _check_support(self, where: str, point: Waypoint) -> None:
+        assert point.z_m is not None
+        x, y = point.x_m, point.y_m
+        under = [s for s in self._solids() if s.platform and _distance_xy(s.box, x, y) <= 0]
+        if not under:
+            raise ConfigError(
+                self.source,
+                f"{where}.z_m",
+                f"expected a platform under ({point.x_m:g}, {point.y_m:g}), found none",
+            )
+        if not any(abs(s.top_m - point.z_m) < 1e-6 for s in under):
+            tops = ", ".join(f"{s.box.name} at {s.top_m:g} m" for s in under)
+            raise ConfigError(
+                self.source,
+                f"{where}.z_m",
+                f"expected the top of the platform under it ({tops}), got {point.z_m:g}",
+            )
+
+    # ---------------------------------------------------------------------------- the world
+
+    @property
+    def bounds_m(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The world's bounds ``((xmin, ymin, zmin), (xmax, ymax, zmax))``, metres; floor z = 0."""
+        (x0, x1), (y0, y1) = self.world.x_m, self.world.y_m
+        return (x0, y0, 0.0), (x1, y1, self.world.height_m)
+
+    def _solids(self, *, prior_only: bool = False) -> list[_Solid]:
+        """Every solid present in this run (removable ones only with obstacles), ceiling last."""
+        out: list[_Solid] = []
+        groups: tuple[tuple[str, str, tuple[Solid, ...]], ...] = (
+            ("walls", "wall", self.world.walls),
+            ("boxes", "box", self.world.boxes),
+            ("obstacles", "obstacle", self.world.obstacles),
+            ("platforms", "platform", self.world.platforms),
+        )
+        for key, stem, solids in groups:
+            for i, solid in enumerate(solids):
+                if solid.removable and not self.obstacles:
+                    continue
+                if prior_only and not solid.prior:
+                    continue
+                out.append(
+                    _Solid(
+                        field=f"world.{key}[{i}]",
+                        box=solid.box(f"{stem}-{i + 1}"),
+                        base_m=solid.base_m,
+                        top_m=solid.top_m,
+                        prior=solid.prior,
+                        platform=key == "platforms",
+                    )
+                )
+        if self.world.ceiling_m is not None:
+            (x0, y0, _), (x1, y1, _) = self.bounds_m
+            c = self.world.ceiling_m
+            ceiling = Box(
+                center_m=((x0 + x1) / 2.0, (y0 + y1) / 2.0, c + CEILING_THICKNESS_M / 2.0),
+                size_m=(x1 - x0, y1 - y0, CEILING_THICKNESS_M),
+                name="ceiling",
+            )
+            out.append(_Solid("world.ceiling_m", ceiling, c, c + CEILING_THICKNESS_M, True, False))
+        return out
+
+    def boxes(self) -> list[Box]:
+        """Return every solid box of this run's world, the ceiling included as a thin slab.
+
+        Removable obstacles are left out when ``obstacles`` is false. Names: ``wall-3``,
+        ``box-1``, ``obstacle-1``, ``platform-1``, ``ceiling`` (numbered from 1 in file order). The
+        floor (z = 0) is not a box.
+        """
+        return [s.box for s in self._solids()]
+
+    def prior_boxes(self) -> list[Box]:
+        """Return the boxes of the prior map: none unless ``known_map``; never ``prior: false``."""
+        if not self.known_map:
+            return []
+        return [s.box for s in self._solids(prior_only=True)]
+
+    def _support_m(self, x: float, y: float) -> float:
+        """Height of the support under (x, y): the highest platform top over it, else the floor."""
+        tops = [s.top_m for s in self._solids() if s.platform and _distance_xy(s.box, x, y) <= 0.0]
+        return max(tops, default=0.0)
+
+    # ---------------------------------------------------------------------------- the route
+
+    @property
+    def start_p_world_m(self) -> tuple[float, float, float]:
+        """The start: (x, y) and the height of the support under it (floor 0 or a platform top).
+
+        This is the ground contact point, not the centre of mass (a wheel radius higher).
+        """
+        x, y = self.start.x_m, self.start.y_m
+        return (x, y, self._support_m(x, y))
+
+    @property
+    def start_yaw_rad(self) -> float:
+        """The start heading, radians counter-clockwise from +x (east)."""
+        return math.radians(self.start.yaw_deg)
+
+    def waypoints(self) -> list[tuple[float, float, float | None]]:
+        """Return the waypoints to reach in order, ``(x, y, z or None)``; laps are expanded.
+
+        A lap's loop is its waypoints in order, driven ``count`` times; put the start's position
+        last so that a lap ends where it began. ``z`` is the top of the platform, None for the
+        floor.
+        """
+        points = [(p.x_m, p.y_m, p.z_m) for p in self.goals]
+        if self.laps is not None:
+            lap = [(p.x_m, p.y_m, p.z_m) for p in self.laps.waypoints]
+            points = lap * self.laps.count
+        return points
+
+    def _points(self) -> list[tuple[str, Waypoint]]:
+        """Each distinct waypoint of the file with its field path."""
+        if self.laps is not None:
+            return [(f"laps.waypoints[{i}]", p) for i, p in enumerate(self.laps.waypoints)]
+        return [(f"goals[{i}]", p) for i, p in enumerate(self.goals)]
+
+    # ---------------------------------------------------------------------- against a vehicle
+
+    def check_against(self, profile: Profile) -> list[str]:
+        """Check the mission against a vehicle; return the warnings (see :meth:`warnings`).
+
+        Raises:
+            ConfigError: the start or a goal is within the vehicle's half-width + the safety
+                buffer of a solid or of the world's edge; a goal cannot be reached with the
+                mission's mobility (roll-only: on the ground; fly-only: in the air, where a
+                ceiling too low to take off under counts as solid; hybrid: either way).
+        """
+        envelope = Envelope.from_profile(profile)
+        if self.mobility is Mobility.ROLL_ONLY and not profile.has_wheels:
+            msg = f"roll-only needs wheels; profile {profile.name} has none"
+            raise ConfigError(self.source, "mobility", msg)
+        self._check_clearance("start", self.start.x_m, self.start.y_m, envelope)
+        for where, point in self._points():
+            self._check_clearance(where, point.x_m, point.y_m, envelope)
+        reach = _Reachability(self, envelope)
+        for where, point in self._points():
+            reach.check(where, point, self.mobility)
+        return self.warnings(profile)
+
+    def warnings(self, profile: Profile) -> list[str]:
+        """List what is legal but worth knowing, one line each: ``file: field: message``.
+
+        * a tunnel (a box overhead, or the ceiling) that leaves less room above its support than a
+          take-off needs (``takeoff_clearance_m`` + the vehicle above its centre + the buffer);
+        * hybrid: the first goal that cannot be reached on the ground (it needs flight), with how
+          many more cannot.
+        """
+        envelope = Envelope.from_profile(profile)
+        need_m = envelope.takeoff_room_m(self.safety_buffer_m)
+        out: list[str] = []
+        for solid in self._solids():
+            if solid.platform:
+                continue
+            support, over = self._support_under(solid)
+            room = solid.base_m - support
+            if room <= _EPS or room >= need_m:
+                continue
+            passable = room >= envelope.height_m + self.safety_buffer_m
+            ending = "it can only be rolled under" if passable else "nothing can pass under it"
+            above_centre = envelope.height_m - envelope.centre_height_m
+            out.append(
+                f"{self.source}: {solid.field}: {solid.box.name} leaves {room:.2f} m above {over}, "
+                f"less than the {need_m:.2f} m a take-off needs (takeoff_clearance_m "
+                f"{envelope.takeoff_clearance_m:g} + {above_centre:g} m of vehicle above its "
+                f"centre + {self.safety_buffer_m:g} m buffer): {ending}"
+            )
+        if self.mobility is Mobility.HYBRID and profile.has_wheels:
+            reach = _Reachability(self, envelope)
+            cut_off = [where for where, point in self._points() if not reach.on_ground(point)]
+            if cut_off:
+                more = f" (and {len(cut_off) - 1} more after it)" if len(cut_off) > 1 else ""
+                out.append(
+                    f"{self.source}: {cut_off[0]}: not reachable on the ground "
+                    f"{_vehicle_phrase(envelope, self.safety_buffer_m)}{more}: "
+                    "the vehicle must fly part of the way"
+                )
+        return out
+
+    def _support_under(self, solid: _Solid) -> tuple[float, str]:
+        """The highest platform top under a solid's footprint, and what it is."""
+        best, what = 0.0, "the floor"
+        for other in self._solids():
+            below = other.platform and best < other.top_m <= solid.base_m + _EPS
+            if below and _boxes_overlap_xy(other.box, solid.box):
+                best, what = other.top_m, other.box.name
+        return best, what
+
+    def _check_clearance(self, where: str, x: float, y: float, envelope: Envelope) -> None:
+        need = envelope.half_width_m + self.safety_buffer_m
+        phrase = (
+            f"the vehicle needs {need:.3g} m (half its {envelope.width_m:.2f} m width "
+            f"+ {self.safety_buffer_m:g} m buffer)"
+        )
+        (x0, x1), (y0, y1) = self.world.x_m, self.world.y_m
+        edge = min(x - x0, x1 - x, y - y0, y1 - y)
+        if edge < need:
+            raise ConfigError(
+                self.source, where, f"too close to the world's edge: {edge:.2f} m, {phrase}"
+            )
+        z = self._support_m(x, y)
+        top = z + envelope.height_m + self.safety_buffer_m
+        for solid in self._solids():
+            if not (solid.top_m > z + _EPS and solid.base_m < top):
+                continue
+            d = _distance_xy(solid.box, x, y)
+            if d <= 0.0:
+                raise ConfigError(self.source, where, f"inside {solid.box.name}")
+            if d < need:
+                raise ConfigError(
+                    self.source,
+                    where,
+                    f"too close to {solid.box.name}: {d:.2f} m from its face, {phrase}",
+                )
+
+
+def _vehicle_phrase(envelope: Envelope, buffer_m: float) -> str:
+    return f"with the vehicle's {envelope.width_m:.2f} m width + {buffer_m:g} m buffer"
+
+
+class _Reachability:
+    """Free space of one mission for one vehicle, rasterised, and its connected parts.
+
+    Cells are 0.05 m across and 0.1 m high; a cell at layer k stands for the vehicle's lowest point
+    at ``k · 0.1`` m. A cell is free when no solid overlapping the vehicle's height there is within
+    half-width + buffer of its centre (the vehicle may rest on a top: touching it is free). Rolling
+    cells are free cells on a support: the floor, or a platform top with both wheels on it.
+    Connectivity is by faces (6 neighbours), so a platform is never rolled onto from the floor.
+    """
+
+    def __init__(self, mission: Mission, envelope: Envelope) -> None:
+        self.mission = mission
+        self.envelope = envelope
+        buffer = mission.safety_buffer_m
+        radius = envelope.half_width_m + buffer
+        (x0, y0, _), (x1, y1, z1) = mission.bounds_m
+        self.origin_m = (x0, y0)
+        nx = max(1, math.ceil((x1 - x0) / _CELL_XY_M))
+        ny = max(1, math.ceil((y1 - y0) / _CELL_XY_M))
+        nz = max(1, math.floor((z1 - envelope.height_m) / _CELL_Z_M + _EPS) + 1)
+        xs = x0 + (np.arange(nx) + 0.5) * _CELL_XY_M
+        ys = y0 + (np.arange(ny) + 0.5) * _CELL_XY_M
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        self.z_layers_m = np.arange(nz) * _CELL_Z_M
+        inside = np.minimum.reduce([gx - x0, x1 - gx, gy - y0, y1 - gy]) >= radius
+        free = np.broadcast_to(inside, (nz, nx, ny)).copy()
+        support = np.zeros((nz, nx, ny), dtype=bool)
+        support[0] = True
+        low_roof = np.zeros((nx, ny), dtype=bool)
+        self.low_roofs: list[str] = []
+        need_m = envelope.takeoff_room_m(buffer)
+        for solid in mission._solids():
+            footprint = _distance_xy_grid(solid.box, gx, gy) < radius
+            # The vehicle at layer k spans (z_k, z_k + height + buffer): a solid blocks it when it
+            # reaches above z_k (resting on its top is free) and starts below the vehicle's top.
+            blocks = (solid.top_m > self.z_layers_m + _EPS) & (
+                solid.base_m < self.z_layers_m + envelope.height_m + buffer
+            )
+            free[blocks] &= ~footprint
+            if solid.platform:
+                k = min(nz - 1, math.ceil(solid.top_m / _CELL_Z_M - 1e-6))
+                support[k] |= _inside_xy_grid(solid.box, gx, gy, envelope.half_width_m)
+            else:
+                floor, _ = mission._support_under(solid)
+                if _EPS < solid.base_m - floor < need_m:
+                    low_roof |= footprint
+                    self.low_roofs.append(
+                        f"{solid.box.name} ({solid.field}) leaves "
+                        f"{solid.base_m - floor:.2f} m < {need_m:.2f} m"
+                    )
+        self.free = free
+        self.rolling = free & support
+        self.flying = free & ~low_roof[np.newaxis]
+        self._labels: dict[str, tuple[npt.NDArray[np.int32], int]] = {}
+        self.start_xy = (mission.start.x_m, mission.start.y_m)
+        self.start_layer = self._layer(mission.start_p_world_m[2])
+
+    def _layer(self, z_m: float) -> int:
+        return min(len(self.z_layers_m) - 1, math.ceil(z_m / _CELL_Z_M - 1e-6))
+
+    def _cell(self, x: float, y: float) -> tuple[int, int]:
+        nx, ny = self.free.shape[1:]
+        i = int(np.clip((x - self.origin_m[0]) // _CELL_XY_M, 0, nx - 1))
+        j = int(np.clip((y - self.origin_m[1]) // _CELL_XY_M, 0, ny - 1))
+        return i, j
+
+    def _labelled(self, kind: str) -> tuple[npt.NDArray[np.int32], int]:
+        if kind not in self._labels:
+            mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
+            labels, count = ndimage.label(mask)
+            self._labels[kind] = (labels.astype(np.int32), int(count))
+        return self._labels[kind]
+
+    def _ids(self, kind: str, x: float, y: float, layers: slice) -> set[int]:
+        """Component ids of the free cells of ``kind`` at and next to (x, y) in ``layers``."""
+        labels, _ = self._labelled(kind)
+        i, j = self._cell(x, y)
+        # The neighbours absorb the cell-centre offset of a point that just clears a face.
+        near = labels[layers, max(0, i - 1) : i + 2, max(0, j - 1) : j + 2]
+        return {int(v) for v in np.unique(near) if v != 0}
+
+    def _connected(self, kind: str, point: Waypoint, *, column: bool) -> bool:
+        start = self._ids(kind, *self.start_xy, slice(self.start_layer, self.start_layer + 1))
+        if point.z_m is None and column:
+            layers = slice(None)
+        else:
+            k = self._layer(point.z_m or 0.0)
+            layers = slice(k, k + 1)
+        return bool(start & self._ids(kind, point.x_m, point.y_m, layers))
+
+    def on_ground(self, point: Waypoint) -> bool:
+        """Whether ``point`` can be rolled to from the start."""
+        return self._connected("rolling", point, column=False)
+
+    def check(self, where: str, point: Waypoint, mobility: Mobility) -> None:
+        """Raise :class:`ConfigError` when ``point`` cannot be reached with ``mobility``."""
+        mission, phrase = self.mission, _vehicle_phrase(self.envelope, self.mission.safety_buffer_m)
+        if mobility is Mobility.ROLL_ONLY:
+            if not self.on_ground(point):
+                raise ConfigError(mission.source, where, f"not reachable on the ground {phrase}")
+        elif mobility is Mobility.FLY_ONLY:
+            if not self._connected("flying", point, column=True):
+                roofs = "; ".join(self.low_roofs)
+                why = f" (too low to take off or fly under: {roofs})" if roofs else ""
+                raise ConfigError(mission.source, where, f"not reachable in flight {phrase}{why}")
+        elif not self._connected("any", point, column=True):
+            raise ConfigError(mission.source, where, f"not reachable rolling or flying {phrase}")
+
+
+def _local_xy(box: Box, x: Any, y: Any) -> tuple[Any, Any]:
+    """(x, y) in the box's own frame, centred."""
+    c, s = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
+    dx, dy = x - box.center_m[0], y - box.center_m[1]
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+def _distance_xy(box: Box, x: float, y: float) -> float:
+    """Horizontal distance from (x, y) to the box's footprint; 0 inside."""
+    return float(_distance_xy_grid(box, np.asarray(x, dtype=float), np.asarray(y, dtype=float)))
+
+
+def _distance_xy_grid(box: Box, x: Floats, y: Floats) -> Floats:
+    """Horizontal distance from each point to the box's footprint; 0 inside. Shapes broadcast."""
+    u, v = _local_xy(box, x, y)
+    du = np.maximum(np.abs(u) - box.size_m[0] / 2.0, 0.0)
+    dv = np.maximum(np.abs(v) - box.size_m[1] / 2.0, 0.0)
+    result: Floats = np.hypot(du, dv)
+    return result
+
+
+def _inside_xy_grid(box: Box, x: Floats, y: Floats, margin_m: float) -> Mask:
+    """Whether each point is inside the box's footprint shrunk by ``margin_m`` on every side."""
+    u, v = _local_xy(box, x, y)
+    inside: Mask = (np.abs(u) <= box.size_m[0] / 2.0 - margin_m) & (
+        np.abs(v) <= box.size_m[1] / 2.0 - margin_m
+    )
+    return inside
+
+
+def _corners_xy(box: Box) -> Floats:
+    hx, hy = box.size_m[0] / 2.0, box.size_m[1] / 2.0
+    c, s = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
+    local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+    rot = np.array([[c, -s], [s, c]])
+    corners: Floats = local @ rot.T + np.array(box.center_m[:2])
+    return corners
+
+
+def _boxes_overlap_xy(a: Box, b: Box) -> bool:
+    """Whether two footprints overlap with positive area (separating axis test)."""
+    ca, cb = _corners_xy(a), _corners_xy(b)
+    for box in (a, b):
+        c, s = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
+        for axis in (np.array([c, s]), np.array([-s, c])):
+            pa, pb = ca @ axis, cb @ axis
+            if pa.max() <= pb.min() + _EPS or pb.max() <= pa.min() + _EPS:
+                return False
+    return True
+
+
+def load_mission(
+    name_or_path: str | Path,
+    *,
+    obstacles: bool | None = None,
+    mobility: str | None = None,
+) -> Mission:
+    """Load and validate a mission by path or bundled name, with the CLI's overrides.
+
+    Args:
+        name_or_path: a YAML file, or a bundled name (``test_course``).
+        obstacles: override the file's ``obstacles`` (removable obstacles in or out).
+        mobility: override the file's ``mobility`` (``hybrid``, ``roll-only``, ``fly-only``).
+
+    Raises:
+        ConfigError: the file is missing, unparsable, or a field is invalid (one line, with the
+            file and the field).
+    """
+    path = resolve(name_or_path, "missions")
+    shown = str(name_or_path) if Path(name_or_path).is_file() else f"missions/{path.name}"
+    data = dict(load_yaml_mapping(path, shown))
+    if obstacles is not None:
+        data["obstacles"] = obstacles
+    if mobility is not None:
+        data["mobility"] = mobility
+    return build(Mission, data, shown)
