@@ -286,8 +286,12 @@ class _Solid:
 class Mission:
     """A validated mission.
 
-    Exactly one of ``goals`` and ``laps`` is given. ``source`` is the file as the user named it
-    (for messages); it is not a key of the file.
+    Exactly one of ``goals`` and ``laps`` is given. Options: ``mobility`` (hybrid, roll-only,
+    fly-only), ``obstacles`` (removable solids in or out), ``known_map`` (the planner starts from
+    :meth:`prior_boxes`, or from nothing), ``time_limit_s``, ``tolerance_m`` (reaching a goal),
+    ``safety_buffer_m`` (kept beyond the vehicle's half-width by the checks) and
+    ``localization_failures`` to inject. ``source`` is the file as the user named it (for
+    messages); it is not a key of the file.
     """
 
     name: str
