@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy import ndimage
 
 from rollocli.config.loader import load_yaml_mapping, resolve
 from rollocli.config.profile import Profile
@@ -645,6 +644,9 @@ class _Reachability:
 
     def _labelled(self, kind: str) -> tuple[npt.NDArray[np.int32], int]:
         if kind not in self._labels:
+            # Imported here: loading a mission (and so every CLI start) need not pay for scipy.
+            from scipy import ndimage
+
             mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
             labels, count = ndimage.label(mask)
             self._labels[kind] = (labels.astype(np.int32), int(count))
