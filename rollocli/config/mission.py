@@ -645,7 +645,7 @@ class _Reachability:
     def _labelled(self, kind: str) -> tuple[npt.NDArray[np.int32], int]:
         if kind not in self._labels:
             # Imported here: loading a mission (and so every CLI start) need not pay for scipy.
-            from scipy import ndimage
+            from scipy import ndimage  # noqa: PLC0415
 
             mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
             labels, count = ndimage.label(mask)
