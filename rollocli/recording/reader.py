@@ -6,6 +6,7 @@ footer (the run was killed) still yields every complete chunk; such a run is ``p
 
 from __future__ import annotations
 
+import io
 import json
 import struct
 import zlib
@@ -15,9 +16,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
+from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import StreamReader
 from numpy.typing import NDArray
 
 from rollocli.errors import RecordingError
@@ -25,14 +28,68 @@ from rollocli.recording.writer import MCAP_PROFILE
 
 __all__ = ["RunLog", "read_run"]
 
-# What a damaged or truncated file makes the mcap stream reader raise.
+# What a damaged or truncated file makes the mcap stream reader (or zstd) raise.
 _DAMAGE = (McapError, struct.error, zlib.error, ValueError, EOFError, MemoryError)
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+
+
+def _decompress(chunk: Chunk) -> bytes:
+    if chunk.compression == "zstd":
+        import zstandard  # noqa: PLC0415  (mcap's own optional dependency)
+
+        data: bytes = zstandard.ZstdDecompressor().decompress(
+            chunk.data, max_output_size=chunk.uncompressed_size
+        )
+    elif chunk.compression == "lz4":
+        import lz4.frame  # noqa: PLC0415
+
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        data = chunk.data
+    else:
+        msg = f"unsupported chunk compression {chunk.compression!r}"
+        raise ValueError(msg)
+    if len(data) != chunk.uncompressed_size or (
+        chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc
+    ):
+        msg = "chunk fails its size or CRC check"
+        raise ValueError(msg)
+    return data
+
+
+def _chunk_records(chunk: Chunk) -> list[Any]:
+    """Records of a chunk: ``(channel_id, log_time_ns, data)`` for messages, else mcap records.
+
+    Messages are sliced with ``struct`` directly: mcap's generic record reader costs several
+    times more per message, and a run holds hundreds of thousands of them.
+    """
+    data = _decompress(chunk)
+    view = memoryview(data)
+    records: list[Any] = []
+    offset, end = 0, len(data)
+    while offset < end:
+        opcode, length = _RECORD_HEAD.unpack_from(data, offset)
+        body = offset + _RECORD_HEAD.size
+        offset = body + length
+        if offset > end:
+            msg = "chunk record runs past the chunk"
+            raise ValueError(msg)
+        if opcode == Opcode.MESSAGE:
+            channel_id, _, log_time, _ = _MESSAGE_HEAD.unpack_from(data, body)
+            records.append((channel_id, log_time, bytes(view[body + _MESSAGE_HEAD.size : offset])))
+        elif opcode == Opcode.SCHEMA:
+            records.append(Schema.read(ReadDataStream(io.BytesIO(view[body:offset]))))
+        elif opcode == Opcode.CHANNEL:
+            records.append(Channel.read(ReadDataStream(io.BytesIO(view[body:offset]))))
+    return records
 
 
 @dataclass
 class _Raw:
     schema_name: str
     encoding: str
+    schema: dict[str, Any] | None
     log_time_ns: list[int] = field(default_factory=list)
     data: list[bytes] = field(default_factory=list)
 
@@ -103,7 +160,8 @@ class RunLog:
         """
         cached = self._columns.get(topic)
         if cached is None:
-            cached = _columns(self.messages(topic), self.log_times_ns(topic))
+            schema = self._raw[topic].schema if topic in self._raw else None
+            cached = _columns(self.messages(topic), self.log_times_ns(topic), schema)
             self._columns[topic] = cached
         return dict(cached)
 
@@ -116,31 +174,72 @@ class RunLog:
         return raw
 
 
-def _column(values: list[Any]) -> NDArray[Any]:
+def _kind(schema: dict[str, Any] | None) -> tuple[str, int]:
+    """What a field's JSON Schema says its column is: ("number"|"vector"|..., vector width)."""
+    if not schema:
+        return "", 0
+    kinds = schema.get("type", [])
+    kinds = {kinds} if isinstance(kinds, str) else set(kinds)
+    if kinds & {"number", "integer"}:
+        return "number", 0
+    if "boolean" in kinds:
+        return "boolean", 0
+    if "string" in kinds:
+        return "string", 0
+    items = schema.get("items", {})
+    width = schema.get("minItems")
+    if "array" in kinds and items.get("type") == "number" and width == schema.get("maxItems"):
+        return "vector", int(width or 0)
+    return "", 0
+
+
+def _column(values: list[Any], schema: dict[str, Any] | None) -> NDArray[Any]:
+    kind, width = _kind(schema)
     sample = next((v for v in values if v is not None), None)
-    if isinstance(sample, bool):
-        return np.array([bool(v) for v in values], dtype=bool)
-    if isinstance(sample, int | float):
-        return np.array(values, dtype=float)
-    if isinstance(sample, str):
-        return np.array(["" if v is None else v for v in values], dtype=str)
-    if isinstance(sample, list) and all(isinstance(c, int | float) for c in sample):
-        width = len(sample)
-        rows = [[np.nan] * width if v is None else v for v in values]
-        try:
+    if not kind:
+        if sample is None:
+            kind = "number"  # all null: NaN
+        elif isinstance(sample, bool):
+            kind = "boolean"
+        elif isinstance(sample, int | float):
+            kind = "number"
+        elif isinstance(sample, str):
+            kind = "string"
+        elif isinstance(sample, list) and all(
+            isinstance(c, int | float) and not isinstance(c, bool) for c in sample
+        ):
+            kind, width = "vector", len(sample)
+    try:
+        if kind == "number":
+            return np.array(values, dtype=float)
+        if kind == "boolean":
+            return np.array([bool(v) for v in values], dtype=bool)
+        if kind == "string":
+            return np.array(["" if v is None else str(v) for v in values], dtype=str)
+        if kind == "vector":
+            rows = [[np.nan] * width if v is None else v for v in values]
             return np.array(rows, dtype=float).reshape(len(values), width)
-        except (ValueError, TypeError):
-            pass  # ragged or mixed: keep the rows as they are
+    except (ValueError, TypeError):
+        pass  # ragged or mixed values: keep them as they are
     array = np.empty(len(values), dtype=object)
     array[:] = values
     return array
 
 
-def _columns(messages: list[dict[str, Any]], log_time_ns: NDArray[np.int64]) -> dict[str, Any]:
+def _columns(
+    messages: list[dict[str, Any]],
+    log_time_ns: NDArray[np.int64],
+    schema: dict[str, Any] | None,
+) -> dict[str, Any]:
     keys: dict[str, None] = {}
     for message in messages:
         keys.update(dict.fromkeys(message))
-    columns = {key: _column([m.get(key) for m in messages]) for key in keys}
+    properties = (schema or {}).get("properties", {})
+    extra = (schema or {}).get("additionalProperties")
+    extra = extra if isinstance(extra, dict) else None
+    columns = {
+        key: _column([m.get(key) for m in messages], properties.get(key, extra)) for key in keys
+    }
     if "t_s" not in columns or columns["t_s"].dtype != float:
         columns["t_s"] = log_time_ns.astype(float) * 1e-9
     return columns
@@ -169,28 +268,33 @@ def read_run(path: str | Path, topics: Iterable[str] | None = None) -> RunLog:
     header: Header | None = None
     footer_seen = False
     damaged = False
-    schemas: dict[int, str] = {}
+    schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     raw: dict[str, _Raw] = {}
     metadata: dict[str, dict[str, str]] = {}
     attachments: dict[str, str] = {}
 
+    def message(channel_id: int, log_time_ns: int, data: bytes) -> None:
+        channel = channels.get(channel_id)
+        if channel is None or (wanted is not None and channel.topic not in wanted):
+            return
+        entry = raw.get(channel.topic)
+        if entry is None:
+            entry = _new_raw(schemas.get(channel.schema_id), channel.message_encoding)
+            raw[channel.topic] = entry
+        entry.log_time_ns.append(log_time_ns)
+        entry.data.append(data)
+
     def take(record: Any) -> None:
         nonlocal header, footer_seen
-        if isinstance(record, Message):
-            channel = channels.get(record.channel_id)
-            if channel is None or (wanted is not None and channel.topic not in wanted):
-                return
-            entry = raw.get(channel.topic)
-            if entry is None:
-                entry = _Raw(schemas.get(channel.schema_id, ""), channel.message_encoding)
-                raw[channel.topic] = entry
-            entry.log_time_ns.append(record.log_time)
-            entry.data.append(record.data)
+        if isinstance(record, tuple):
+            message(*record)
+        elif isinstance(record, Message):  # outside chunks (other writers)
+            message(record.channel_id, record.log_time, record.data)
         elif isinstance(record, Channel):
             channels[record.id] = record
         elif isinstance(record, Schema):
-            schemas[record.id] = record.name
+            schemas[record.id] = record
         elif isinstance(record, Header):
             header = record
         elif isinstance(record, Metadata):
@@ -213,7 +317,7 @@ def read_run(path: str | Path, topics: Iterable[str] | None = None) -> RunLog:
                     raise RecordingError(msg)
                 if isinstance(record, Chunk):
                     try:
-                        inner = breakup_chunk(record, validate_crc=True)
+                        inner = _chunk_records(record)
                     except _DAMAGE:
                         damaged = True  # framing is intact: skip this chunk, keep reading
                         continue
@@ -243,6 +347,19 @@ def read_run(path: str | Path, topics: Iterable[str] | None = None) -> RunLog:
         schema_names={topic: entry.schema_name for topic, entry in raw.items()},
         _raw=raw,
     )
+
+
+def _new_raw(schema: Schema | None, encoding: str) -> _Raw:
+    if schema is None:
+        return _Raw("", encoding, None)
+    parsed: dict[str, Any] | None = None
+    if schema.encoding == "jsonschema":
+        try:
+            loaded = json.loads(schema.data)
+        except (ValueError, UnicodeDecodeError):
+            loaded = None
+        parsed = loaded if isinstance(loaded, dict) else None
+    return _Raw(schema.name, encoding, parsed)
 
 
 def _describe(error: BaseException) -> str:

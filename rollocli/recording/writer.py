@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+import signal
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
-from types import TracebackType
+from types import FrameType, TracebackType
 from typing import IO, Any
 
 import numpy as np
@@ -74,6 +76,51 @@ _WORLD_PERIOD_S = 10.0
 _VEHICLE_PERIOD_S = 0.1
 # Rate limits compare float times: 0.1 s after 0.2 s must count as due.
 _TIME_TOLERANCE_S = 1e-6
+
+
+_DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT/SIGTERM while the mcap writer's state or a chunk's bytes are being written.
+
+    The CLI's handlers raise ``KeyboardInterrupt``; raised inside the mcap writer it would leave
+    counts, chunk builder and file out of step, and ``close`` would then write a wrong summary.
+    Here a signal is only noted, and the original handler runs once the block is done. (Blocking
+    with ``pthread_sigmask`` is not enough: a signal that arrived just before still has its
+    Python handler pending.) Outside the main thread, where handlers cannot change, nothing
+    is held.
+    """
+    caught: list[tuple[int, FrameType | None]] = []
+
+    def hold(signum: int, frame: FrameType | None) -> None:
+        caught.append((signum, frame))
+
+    previous: dict[int, Any] = {}
+    try:
+        for signum in _DEFERRED_SIGNALS:
+            previous[signum] = signal.signal(signum, hold)
+    except ValueError:  # not the main thread
+        pass
+    except BaseException:
+        _restore(previous)
+        raise
+    try:
+        yield
+    finally:
+        _restore(previous)
+        for number, frame in caught:
+            handler = previous.get(number)
+            if callable(handler):
+                handler(number, frame)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(number)
+
+
+def _restore(previous: dict[int, Any]) -> None:
+    for signum, handler in previous.items():
+        signal.signal(signum, signal.SIG_DFL if handler is None else handler)
 
 
 def _to_ns(t_s: float) -> int:
@@ -178,6 +225,7 @@ class Recorder:
         }
         self._schema_ids: dict[str, int] = {}
         self._channels: dict[str, tuple[int, str]] = {}
+        self._pending: list[tuple[int, int, bytes]] = []
         self._chunk_min_ns: int | None = None
         self._chunk_max_ns = 0
         self._vehicle_shape = vehicle_shape
@@ -197,6 +245,7 @@ class Recorder:
                 "mission": mission_name,
             },
         )
+        self._stream.flush()  # the inputs are on disk before the first chunk
 
     # --- lifecycle --------------------------------------------------------------------------
 
@@ -222,15 +271,16 @@ class Recorder:
             return
         self._closed = True
         try:
-            self._writer.finish()  # type: ignore[no-untyped-call]
+            with _signals_deferred():
+                self._commit()
+                self._writer.finish()  # type: ignore[no-untyped-call]
         finally:
             self._stream.close()
 
     def flush(self) -> None:
         """Close the chunk in progress and hand everything written so far to the OS."""
         self._check_open()
-        self._writer.flush()  # type: ignore[no-untyped-call]
-        self._chunk_min_ns = None
+        self._commit()
 
     # --- generic channel --------------------------------------------------------------------
 
@@ -285,30 +335,40 @@ class Recorder:
             if text is None:
                 msg = f"unknown schema {schema_name} for {topic}: register it first"
                 raise RecordingError(msg)
-            schema_id = self._writer.register_schema(schema_name, "jsonschema", text)
-            self._schema_ids[schema_name] = schema_id
-        channel_id = self._writer.register_channel(topic, "json", schema_id)
-        self._channels[topic] = (channel_id, schema_name)
+            with _signals_deferred():
+                schema_id = self._writer.register_schema(schema_name, "jsonschema", text)
+                self._schema_ids[schema_name] = schema_id
+        with _signals_deferred():
+            channel_id = self._writer.register_channel(topic, "json", schema_id)
+            self._channels[topic] = (channel_id, schema_name)
         return channel_id
 
     def _write(self, channel_id: int, t_ns: int, data: bytes) -> None:
-        # Close the chunk before this message would stretch it past 1 s (flush also hands the
-        # closed chunk to the OS, which is what makes a killed run recoverable).
+        # Messages wait in a list until the chunk is complete: they go to the mcap writer in one
+        # go with SIGINT/SIGTERM held, so an interrupt can never leave the writer half-updated.
         low = self._chunk_min_ns
         if low is not None and max(self._chunk_max_ns, t_ns) - min(low, t_ns) > CHUNK_SPAN_NS:
-            self._writer.flush()  # type: ignore[no-untyped-call]
+            self._commit()
             low = None
+        self._pending.append((channel_id, t_ns, data))
         if low is None:
             self._chunk_min_ns, self._chunk_max_ns = t_ns, t_ns
         else:
             self._chunk_min_ns = min(low, t_ns)
             self._chunk_max_ns = max(self._chunk_max_ns, t_ns)
-        self._writer.add_message(channel_id, log_time=t_ns, data=data, publish_time=t_ns)
-        if (
-            self._world is not None
-            and t_ns * 1e-9 >= self._last_world_s + _WORLD_PERIOD_S - _TIME_TOLERANCE_S
-        ):
+        world_due = self._last_world_s + _WORLD_PERIOD_S - _TIME_TOLERANCE_S
+        if self._world is not None and t_ns * 1e-9 >= world_due:
             self._write_world(t_ns * 1e-9)
+
+    def _commit(self) -> None:
+        """Write the pending messages as one chunk and hand it to the OS (recoverable on kill)."""
+        with _signals_deferred():
+            add = self._writer.add_message
+            for channel_id, t_ns, data in self._pending:
+                add(channel_id, log_time=t_ns, data=data, publish_time=t_ns)
+            self._writer.flush()  # type: ignore[no-untyped-call]
+            self._pending = []
+            self._chunk_min_ns = None
 
     def _check_open(self) -> None:
         if self._closed:
