@@ -8,10 +8,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from rollocli.plant.autopilot import Autopilot, Mixer
+from rollocli.plant.sensors import OdomOffset
+
 if TYPE_CHECKING:
     from rollocli.plant.vehicle import Plant
 
-__all__ = ["Plant"]
+__all__ = ["Autopilot", "Mixer", "OdomOffset", "Plant"]
 
 
 def __getattr__(name: str) -> Any:

@@ -142,7 +142,6 @@ def build_vehicle(
         client.GEOM_BOX, halfExtents=half_body, rgbaColor=[0.2, 0.2, 0.25, 1.0]
     )
     half_track = wheels.track_m / 2.0
-    offsets = ((0.0, half_track, 0.0), (0.0, -half_track, 0.0))
     if profile.has_wheels:
         wheel_mass = profile.mass.wheels_kg / 2.0
         link_shape = client.createCollisionShape(
@@ -159,29 +158,22 @@ def build_vehicle(
             rgbaColor=[0.1, 0.1, 0.1, 1.0],
         )
         joint = client.JOINT_REVOLUTE
-        link_offsets = [list(o) for o in offsets]
-        link_collision_frame = [0.0, 0.0, 0.0]
+        link_z = 0.0  # the wheel centres are on the axle
     else:
-        # A skid from the bottom of the frame to the floor, as tall as the wheels would be.
+        # A skid from the bottom of the frame down to the floor, as low as the wheels would reach;
+        # its link frame is at the skid's centre.
         wheel_mass = SKID_MASS_KG
-        top = -half_body[2]
-        bottom = -wheels.radius_m
+        top, bottom = -half_body[2], -wheels.radius_m
         skid_half = [0.15, wheels.width_m / 2.0, (top - bottom) / 2.0]
         link_shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=skid_half)
         link_visual = client.createVisualShape(
             client.GEOM_BOX, halfExtents=skid_half, rgbaColor=[0.1, 0.1, 0.1, 1.0]
         )
         joint = client.JOINT_FIXED
-        link_offsets = [list(o) for o in offsets]
-        link_collision_frame = [0.0, 0.0, (top + bottom) / 2.0]
+        link_z = (top + bottom) / 2.0
+    offsets = ((0.0, half_track, link_z), (0.0, -half_track, link_z))
+    link_offsets = [list(o) for o in offsets]
     base_mass = profile.mass.total_kg - 2.0 * wheel_mass
-    if not profile.has_wheels:
-        offsets = (
-            (0.0, half_track, link_collision_frame[2]),
-            (0.0, -half_track, link_collision_frame[2]),
-        )
-        # The skid shape sits below the link frame; put the link frame at the skid's centre.
-        link_offsets = [list(o) for o in offsets]
     body_id = client.createMultiBody(
         baseMass=base_mass,
         baseCollisionShapeIndex=base_shape,

@@ -317,3 +317,27 @@ def test_quad_without_wheels_stands_on_skids(make_plant: MakePlant) -> None:
     plant.send_attitude_target(target)
     _run(plant, 1.0)
     assert abs(plant.truth().p_world_m[0]) < 0.02
+
+
+def test_flying_yaw_step_converges(make_plant: MakePlant) -> None:
+    plant = make_plant(start_p_world_m=(0.0, 0.0, 2.0))
+    plant.send_attitude_target(AttitudeTarget(0.0, _quat(0.0, 0.0, 0.3), PROFILE.hover_throttle))
+    _run(plant, 2.0)
+    roll, pitch, yaw = euler_from_quat_xyzw(plant.truth().q_wb_xyzw)
+    assert_allclose(yaw, 0.3, atol=0.02)
+    assert abs(roll) < 0.01
+    assert abs(pitch) < 0.01
+
+
+def test_rolling_yaw_step_while_pitched_converges(make_plant: MakePlant) -> None:
+    plant = make_plant()
+    target = AttitudeTarget(
+        0.0, _quat(0.0, 0.15, 0.4), ROLLING_THROTTLE, profile=ControlProfile.ROLLING
+    )
+    plant.send_attitude_target(target)
+    _run(plant, 4.0)
+    roll, pitch, yaw = euler_from_quat_xyzw(plant.truth().q_wb_xyzw)
+    assert_allclose(yaw, 0.4, atol=0.04)
+    assert_allclose(pitch, 0.15, atol=0.02)
+    assert abs(roll) < 0.01
+    assert plant.in_contact()
