@@ -87,7 +87,8 @@ def main() -> None:
     print(f"plant + emulated autopilot, {SIM_S:.0f} s simulated at {profile.rates.physics_hz:g} Hz")
     print(f"  hover, no lidar                         RTF {rtf(False, False, 'numpy', []):6.1f}x")
     print(f"  rolling, no lidar                       RTF {rtf(True, False, 'numpy', []):6.1f}x")
-    for method in ("numpy", "bullet"):
+    methods: tuple[LidarMethod, ...] = ("numpy", "bullet")
+    for method in methods:
         value = rtf(False, True, method, world)
         print(
             f"  hover, lidar {lid.rate_hz:g} Hz ({rays} rays, {method:6s}, 30 boxes) "
@@ -95,7 +96,7 @@ def main() -> None:
         )
     print(f"lidar scan, {rays} rays, median of 30")
     for label, boxes in (("empty world", []), ("30 boxes", world)):
-        for method in ("numpy", "bullet"):
+        for method in methods:
             print(f"  {label:12s} {method:6s} {scan_ms(method, boxes):7.2f} ms")
 
 
