@@ -1,7 +1,8 @@
 """Read a rollo recording back: metadata, attachments and every channel as numpy arrays.
 
-The reader streams the file from the start and never seeks, so a recording without summary or
-footer (the run was killed) still yields every complete chunk; such a run is ``partial``.
+The reader goes through the file front to back and never uses the summary, so a recording without
+summary or footer (the run was killed) still yields every complete chunk; such a run is
+``partial``. Reading stops at the first torn record; a chunk that fails its CRC is skipped.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
@@ -29,15 +31,13 @@ from rollocli.recording.writer import MCAP_PROFILE
 __all__ = ["RunLog", "read_run"]
 
 # What a damaged or truncated file makes the mcap stream reader (or zstd) raise.
-_DAMAGE = (McapError, struct.error, zlib.error, ValueError, EOFError, MemoryError)
+_DAMAGE = (McapError, struct.error, zlib.error, zstandard.ZstdError, ValueError, EOFError)
 _RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
 _MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
 
 
 def _decompress(chunk: Chunk) -> bytes:
     if chunk.compression == "zstd":
-        import zstandard  # noqa: PLC0415  (mcap's own optional dependency)
-
         data: bytes = zstandard.ZstdDecompressor().decompress(
             chunk.data, max_output_size=chunk.uncompressed_size
         )

@@ -203,6 +203,14 @@ def test_schemas_and_encodings(run_path: Path) -> None:
     assert summary is not None
     assert {s.encoding for s in summary.schemas.values()} == {"jsonschema"}
     assert {c.message_encoding for c in summary.channels.values()} == {"json"}
+    # mcap's own (seeking, index-driven) reader sees the same messages as read_run.
+    with run_path.open("rb") as f:
+        theirs = [
+            (m.log_time, json.loads(m.data))
+            for _, _, m in make_reader(f).iter_messages(topics=[TOPIC_BATTERY])
+        ]
+    assert [m for _, m in theirs] == run.messages(TOPIC_BATTERY)
+    assert [t for t, _ in theirs] == run.log_times_ns(TOPIC_BATTERY).tolist()
 
 
 # --- rollo's channels read back ---------------------------------------------------------------
