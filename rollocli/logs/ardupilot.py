@@ -114,8 +114,7 @@ def read_dataflash(path: Path, shown: str, text: bool = False) -> LogData:
         except (OSError, ValueError, IndexError, KeyError, TypeError, struct_error()) as exc:
             raise LogError(shown, f"not a readable DataFlash log ({type(exc).__name__})") from None
     chatter = sink.getvalue()
-    leftover = 0 if text else int(reader.data_len - reader.offset)
-    partial = leftover > 3 or any(
+    partial = (not text and _ends_mid_message(reader)) or any(
         word in chatter for word in ("bad header", "Skipped", "Failed to parse", "out of data")
     )
     arrays = {k: np.array(v, dtype=float) for k, v in rows.items() if v}
@@ -151,6 +150,19 @@ def read_dataflash(path: Path, shown: str, text: bool = False) -> LogData:
         notes=tuple(notes),
         partial=partial,
     )
+
+
+def _ends_mid_message(reader: Any) -> bool:
+    """Whether the file stops inside its last message (a truncated download or a power cut)."""
+    offsets = getattr(reader, "offsets", None)
+    if not offsets:
+        return False
+    ends = [
+        max(found) + reader.formats[kind].len
+        for kind, found in enumerate(offsets)
+        if found and kind in reader.formats
+    ]
+    return bool(ends) and max(ends) > reader.data_len
 
 
 def struct_error() -> type[Exception]:
