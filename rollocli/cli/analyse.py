@@ -8,7 +8,6 @@ from typing import Any
 
 import click
 
-from rollocli.cli.main import run_guarded
 from rollocli.cli.options import json_option, profile_option
 from rollocli.errors import UsageError
 
@@ -160,5 +159,8 @@ def analyse(
         for report in reports:
             if report.partial:
                 click.echo(f"warning: {report.source['path']}: partial log", err=True)
+
+    # Imported here: rollocli.cli.main imports this module while it registers the commands.
+    from rollocli.cli.main import run_guarded  # noqa: PLC0415
 
     run_guarded(body)
