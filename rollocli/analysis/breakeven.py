@@ -5,7 +5,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from rollocli.config import AIR_DENSITY_KG_M3, GRAVITY_M_S2, Profile
+import numpy as np
+
+from rollocli.config import GRAVITY_M_S2, Profile
+from rollocli.power import electrical_power_w
 
 __all__ = ["BreakEven", "break_even", "hover_power_w"]
 
@@ -13,15 +16,12 @@ __all__ = ["BreakEven", "break_even", "hover_power_w"]
 def hover_power_w(profile: Profile) -> float:
     """Return the electrical power of a profile hovering out of ground effect, W.
 
-    P = avionics_w + 4 · (W/4)^1.5 / (efficiency · wash_blockage · sqrt(2 ρ A)), A = π (d/2)²
-    (momentum theory; the same model as the plant's power). For ``quad-no-wheels`` ≈ 650 W, the
-    paper's estimate for the wheel-less drone.
+    P = avionics_w + 4 · (W/4)^1.5 / (efficiency · wash_blockage · sqrt(2 ρ A)), A = π (d/2)²:
+    the plant's momentum-theory model (:func:`rollocli.power.electrical_power_w`) at hover thrust.
+    For ``quad-no-wheels`` ≈ 650 W, the paper's estimate for the wheel-less drone.
     """
     thrust_per_rotor_n = profile.mass.total_kg * GRAVITY_M_S2 / 4.0
-    area_m2 = math.pi * (profile.rotors.prop_diameter_m / 2.0) ** 2
-    eff = profile.power.efficiency * profile.power.wash_blockage
-    rotor_w = thrust_per_rotor_n**1.5 / (eff * math.sqrt(2.0 * AIR_DENSITY_KG_M3 * area_m2))
-    return float(profile.power.avionics_w + 4.0 * rotor_w)
+    return float(electrical_power_w(np.full(4, thrust_per_rotor_n), None, profile))
 
 
 @dataclass(frozen=True)
