@@ -1,0 +1,76 @@
+"""Euclidean distance transform of the occupancy grid and the map view the planners read.
+
+The paper updates its EDT incrementally with a brushfire (dynamicEDT3D, Lau et al. 2013). rollo
+recomputes it from scratch with ``scipy.ndimage.distance_transform_edt`` at map rate: on a
+test-course-sized grid that is faster than the octree-based dynamicEDT3D of ``octomap-python``
+(measured; see the README's design notes), and it has no extra dependency.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_edt
+
+from rollocli.mapping.occupancy import OccupancyMap
+from rollocli.mapping.support import SupportMap
+
+__all__ = ["MapView", "obstacle_distance_m"]
+
+
+def obstacle_distance_m(m: OccupancyMap) -> NDArray[np.float32]:
+    """Return the distance (nx, ny, nz) from each voxel centre to the nearest obstacle voxel.
+
+    Obstacles are the occupied voxels above the floor layer (the floor is support). The value is
+    the centre-to-centre distance minus half a voxel, i.e. to the obstacle voxel's near face along
+    an axis; 0 inside obstacles; inf everywhere when there is no obstacle. Unknown voxels count as
+    free (the planners add their own cost for unknown space).
+    """
+    obstacle = m.obstacle_mask()
+    if not obstacle.any():
+        return np.full(m.shape, np.inf, dtype=np.float32)
+    d = distance_transform_edt(~obstacle, sampling=m.resolution_m).astype(np.float32)
+    return np.where(obstacle, np.float32(0.0), np.maximum(d - 0.5 * m.resolution_m, 0.0)).astype(
+        np.float32
+    )
+
+
+@dataclass(frozen=True)
+class MapView:
+    """What the global planner reads: the grid, its 3-D obstacle distance and its support map.
+
+    Attributes:
+        occupancy: the occupancy grid (not copied: do not update it while planning on the view).
+        distance_m: (nx, ny, nz) output of :func:`obstacle_distance_m`.
+        support: the 2.5-D support map of the same grid.
+    """
+
+    occupancy: OccupancyMap
+    distance_m: NDArray[np.float32]
+    support: SupportMap
+
+    @classmethod
+    def build(
+        cls,
+        m: OccupancyMap,
+        rolling_radius_m: float,
+        rolling_height_m: float,
+        max_step_m: float = 0.1,
+    ) -> MapView:
+        """Compute the distance transform and the support map of ``m`` (the map-rate work)."""
+        return cls(
+            occupancy=m,
+            distance_m=obstacle_distance_m(m),
+            support=SupportMap.from_occupancy(m, rolling_radius_m, rolling_height_m, max_step_m),
+        )
+
+    def distance_at(self, p_world_m: ArrayLike) -> NDArray[np.float64]:
+        """Return the obstacle distance at world point(s) (…, 3); inf outside the grid."""
+        idx = self.occupancy.index_of(p_world_m)
+        inside = self.occupancy.contains_index(idx)
+        hi = np.array(self.occupancy.shape) - 1
+        c = np.clip(idx, 0, hi)
+        d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]].astype(float)
+        return np.asarray(np.where(inside, d, np.inf), dtype=float)

@@ -1,0 +1,75 @@
+"""The paper's local map: a 5 m × 5 m × 3 m occupancy window that follows the vehicle."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from rollocli.mapping.occupancy import L_MAX, OccupancyMap
+
+__all__ = ["LocalMap"]
+
+
+class LocalMap(OccupancyMap):
+    """An occupancy grid whose x-y window is re-centred on the vehicle as it moves.
+
+    The window is ``size_m`` = (5, 5, 3) m at 0.1 m by default (paper, section "Mapping"); in z it
+    starts at the floor layer (the vehicle never goes below the floor), so 3 m covers it flying
+    in any of rollo's worlds. When the vehicle is more than ``recentre_m`` from the window's
+    centre the grid shifts by whole voxels: what stays inside is kept, what enters is unknown.
+    """
+
+    def __init__(
+        self,
+        center_m: ArrayLike,
+        size_m: tuple[float, float, float] = (5.0, 5.0, 3.0),
+        resolution_m: float = 0.1,
+        floor_z_m: float = 0.0,
+        recentre_m: float = 1.0,
+    ) -> None:
+        """Make an unknown window centred (in x, y) on ``center_m``."""
+        c = np.asarray(center_m, dtype=float).reshape(3)
+        sx, sy, sz = size_m
+        snapped = np.round(c[:2] / resolution_m) * resolution_m
+        bounds = (
+            (float(snapped[0] - sx / 2), float(snapped[1] - sy / 2), floor_z_m),
+            (float(snapped[0] + sx / 2), float(snapped[1] + sy / 2), floor_z_m - resolution_m + sz),
+        )
+        super().__init__(bounds, resolution_m, floor_z_m)
+        self.recentre_m = float(recentre_m)
+
+    @property
+    def center_m(self) -> np.ndarray:
+        """(2,) x-y centre of the window."""
+        return np.asarray(
+            self.origin_m[:2] + 0.5 * np.array(self.shape[:2]) * self.resolution_m, dtype=float
+        )
+
+    def follow(self, p_world_m: ArrayLike) -> bool:
+        """Re-centre the window on ``p_world_m`` if it has drifted off centre; True if it moved."""
+        p = np.asarray(p_world_m, dtype=float).reshape(3)
+        off = p[:2] - self.center_m
+        if np.max(np.abs(off)) <= self.recentre_m:
+            return False
+        shift = np.round(off / self.resolution_m).astype(int)
+        self._shift(int(shift[0]), int(shift[1]))
+        return True
+
+    def _shift(self, di: int, dj: int) -> None:
+        nx, ny, _ = self.shape
+        new_l = np.zeros_like(self.logodds)
+        new_o = np.zeros_like(self.observed)
+        # Old voxel (i, j) becomes (i - di, j - dj).
+        src_i = slice(max(di, 0), min(nx, nx + di))
+        dst_i = slice(max(-di, 0), min(nx, nx - di))
+        src_j = slice(max(dj, 0), min(ny, ny + dj))
+        dst_j = slice(max(-dj, 0), min(ny, ny - dj))
+        if abs(di) < nx and abs(dj) < ny:
+            new_l[dst_i, dst_j] = self.logodds[src_i, src_j]
+            new_o[dst_i, dst_j] = self.observed[src_i, src_j]
+        self.logodds = new_l
+        self.observed = new_o
+        self.origin_m = self.origin_m + np.array([di, dj, 0]) * self.resolution_m
+        # The floor layer is known everywhere, also in the part that just entered.
+        self.logodds[:, :, 0] = L_MAX
+        self.observed[:, :, 0] = True

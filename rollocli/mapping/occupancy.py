@@ -1,0 +1,387 @@
+"""A dense probabilistic 3-D occupancy grid with OctoMap's update semantics (pure numpy).
+
+Each voxel holds a log-odds value ``L = log(p / (1 - p))``. A scan adds ``L_hit`` to every voxel
+that holds a ray's end point and ``L_miss`` to every voxel a ray passes through, clamped to
+``[L_min, L_max]`` (OctoMap's clamping thresholds). A voxel both hit and passed through in one scan
+counts as hit only (OctoMap's ``insertPointCloud`` rule). A voxel is occupied when ``L >= 0``
+(occupancy threshold 0.5) and unknown until a ray has touched it (``observed`` is False).
+
+The world has a flat floor at ``floor_z_m``: the grid's lowest layer is the floor itself
+(``z ∈ [floor - res, floor)``), always occupied and never cleared, and ray end points within
+``floor_band_m`` of the floor plane land in it. That keeps the ±3 cm lidar noise on floor returns
+from painting a layer of spurious obstacles just above the floor.
+
+Rays are traversed by sampling every ``resolution / 2`` along them (vectorised over all rays of a
+scan, no Python loop per ray): a ray that only clips a voxel's corner may miss it, which OctoMap's
+exact 3-D DDA would not. The free-space carving is the only thing affected, never the hits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rollocli.geometry.frames import rotation_matrix_xyzw
+from rollocli.geometry.shapes import Box
+
+__all__ = [
+    "L_HIT",
+    "L_MAX",
+    "L_MIN",
+    "L_MISS",
+    "Bounds",
+    "OccupancyMap",
+    "logodds",
+]
+
+Bounds = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def logodds(p: float) -> float:
+    """Return log(p / (1 - p))."""
+    return math.log(p / (1.0 - p))
+
+
+#: OctoMap defaults: prob_hit 0.7, prob_miss 0.4, clamping 0.1192 / 0.971.
+L_HIT = logodds(0.7)  # +0.847
+L_MISS = logodds(0.4)  # -0.405
+L_MIN = -2.0
+L_MAX = 3.5
+
+
+class OccupancyMap:
+    """A dense log-odds voxel grid over an axis-aligned box of the world (ENU).
+
+    Attributes:
+        origin_m: (3,) world position of the corner of voxel (0, 0, 0); its z is
+            ``floor_z_m - resolution_m`` so that layer 0 is the floor.
+        resolution_m: voxel edge length.
+        shape: (nx, ny, nz).
+        logodds: (nx, ny, nz) float32 log-odds.
+        observed: (nx, ny, nz) bool, True once any ray (or a prior) has touched the voxel.
+        floor_z_m: height of the flat floor.
+    """
+
+    def __init__(
+        self,
+        bounds: Bounds,
+        resolution_m: float = 0.1,
+        floor_z_m: float = 0.0,
+        floor_band_m: float = 0.05,
+    ) -> None:
+        """Make an unknown map over ``bounds`` = ((xmin, ymin, zmin), (xmax, ymax, zmax)).
+
+        The z range always starts one layer below the floor; ``zmin`` below the floor is ignored.
+        """
+        (xmin, ymin, _), (xmax, ymax, zmax) = bounds
+        if resolution_m <= 0:
+            msg = f"resolution_m must be positive, got {resolution_m}"
+            raise ValueError(msg)
+        self.resolution_m = float(resolution_m)
+        self.floor_z_m = float(floor_z_m)
+        self.floor_band_m = float(floor_band_m)
+        self.origin_m = np.array([xmin, ymin, floor_z_m - resolution_m], dtype=float)
+        extent = np.array([xmax - xmin, ymax - ymin, zmax - self.origin_m[2]])
+        shape = np.maximum(np.ceil(extent / resolution_m - 1e-9).astype(int), 1)
+        self.shape: tuple[int, int, int] = (int(shape[0]), int(shape[1]), int(shape[2]))
+        self.logodds = np.zeros(self.shape, dtype=np.float32)
+        self.observed = np.zeros(self.shape, dtype=bool)
+        self._scratch = np.zeros(self.size, dtype=np.uint8)
+        self.clear()
+
+    # ------------------------------------------------------------------ basic geometry
+    @property
+    def size(self) -> int:
+        """Number of voxels."""
+        return self.shape[0] * self.shape[1] * self.shape[2]
+
+    @property
+    def bounds(self) -> Bounds:
+        """((xmin, ymin, zmin), (xmax, ymax, zmax)) of the grid, floor layer included."""
+        hi = self.origin_m + np.array(self.shape) * self.resolution_m
+        lo = self.origin_m
+        return (
+            (float(lo[0]), float(lo[1]), float(lo[2])),
+            (float(hi[0]), float(hi[1]), float(hi[2])),
+        )
+
+    def voxel_centers_m(self, indices: NDArray[np.intp]) -> NDArray[np.float64]:
+        """Return the world centres (N, 3) of voxel indices (N, 3)."""
+        return self.origin_m + (np.asarray(indices, dtype=float) + 0.5) * self.resolution_m
+
+    def index_of(self, p_world_m: ArrayLike) -> NDArray[np.intp]:
+        """Return the (…, 3) integer voxel index of world point(s) (not bounds-checked)."""
+        p = np.asarray(p_world_m, dtype=float)
+        return np.asarray(np.floor((p - self.origin_m) / self.resolution_m), dtype=np.intp)
+
+    def contains_index(self, idx: NDArray[np.intp]) -> NDArray[np.bool_]:
+        """Return whether each (…, 3) index lies inside the grid."""
+        return np.asarray(np.all((idx >= 0) & (idx < np.array(self.shape)), axis=-1), dtype=bool)
+
+    def clear(self) -> None:
+        """Forget everything but the floor (e.g. on localization failure)."""
+        self.logodds.fill(0.0)
+        self.observed.fill(False)
+        self.logodds[:, :, 0] = L_MAX
+        self.observed[:, :, 0] = True
+
+    # ------------------------------------------------------------------ views
+    @property
+    def occupied(self) -> NDArray[np.bool_]:
+        """(nx, ny, nz) bool: observed and L ≥ 0 (probability ≥ 0.5)."""
+        return self.observed & (self.logodds >= 0.0)
+
+    @property
+    def free(self) -> NDArray[np.bool_]:
+        """(nx, ny, nz) bool: observed and L < 0."""
+        return self.observed & (self.logodds < 0.0)
+
+    def obstacle_mask(self) -> NDArray[np.bool_]:
+        """Occupied voxels that are not the floor layer (what the 3-D distance transform sees)."""
+        occ = self.occupied
+        occ[:, :, 0] = False
+        return occ
+
+    def occupied_points_m(
+        self, center_m: ArrayLike | None = None, radius_m: float | None = None
+    ) -> NDArray[np.float64]:
+        """Return the centres (N, 3) of occupied voxels above the floor layer.
+
+        Args:
+            center_m: if given with ``radius_m``, only voxels within the axis-aligned cube of
+                half-size ``radius_m`` around it (cheap: a slice of the grid).
+            radius_m: half-size of that cube, metres.
+        """
+        if center_m is None or radius_m is None:
+            idx = np.argwhere(self.obstacle_mask())
+            return self.voxel_centers_m(idx)
+        c = np.asarray(center_m, dtype=float)
+        lo = np.clip(self.index_of(c - radius_m), 0, np.array(self.shape))
+        hi = np.clip(self.index_of(c + radius_m) + 1, 0, np.array(self.shape))
+        lo[2] = max(int(lo[2]), 1)  # never the floor layer
+        sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
+        block = self.observed[sub] & (self.logodds[sub] >= 0.0)
+        return self.voxel_centers_m(np.argwhere(block) + lo)
+
+    # ------------------------------------------------------------------ updates
+    def integrate_rays(
+        self,
+        origin_world_m: ArrayLike,
+        ends_world_m: ArrayLike,
+        hit: ArrayLike | None = None,
+    ) -> None:
+        """Integrate rays from one origin: end voxels hit, voxels on the way missed.
+
+        Args:
+            origin_world_m: (3,) the sensor's position.
+            ends_world_m: (N, 3) end points; for a ray without return, the point at max range.
+            hit: (N,) bool, False for rays without return (their end voxel is missed, not hit);
+                default all True.
+        """
+        o = np.asarray(origin_world_m, dtype=float).reshape(3)
+        ends = np.asarray(ends_world_m, dtype=float).reshape(-1, 3)
+        if ends.shape[0] == 0:
+            return
+        is_hit = (
+            np.ones(ends.shape[0], dtype=bool)
+            if hit is None
+            else np.asarray(hit, dtype=bool).reshape(-1)
+        )
+        res = self.resolution_m
+        ny, nz = self.shape[1], self.shape[2]
+        # Floor returns (within the noise band of the plane) belong to the floor layer.
+        floor_hit = is_hit & (ends[:, 2] < self.floor_z_m + self.floor_band_m)
+        ends = ends.copy()
+        ends[floor_hit, 2] = np.minimum(ends[floor_hit, 2], self.floor_z_m - 0.5 * res)
+
+        # Work in voxel units: the grid is the box [0, n) on each axis.
+        o_v = (o - self.origin_m) / res
+        d = (ends - o) / res
+        length = np.sqrt(np.einsum("ij,ij->i", d, d))
+        ok = length > 1e-9
+        d = d[ok]
+        length = length[ok]
+        ends_ok = ends[ok]
+        hit_ok = is_hit[ok]
+        u = d / length[:, None]
+
+        # Clip each ray to the grid (slab method) so that max-range rays stay short.
+        lo_a = np.full(3, 1e-3)
+        hi_a = np.array(self.shape, dtype=float) - 1e-3
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / u
+            t_a = (lo_a - o_v) * inv
+            t_b = (hi_a - o_v) * inv
+        t_a = np.where(np.isnan(t_a), -np.inf, t_a)
+        t_b = np.where(np.isnan(t_b), np.inf, t_b)
+        t_enter = np.max(np.minimum(t_a, t_b), axis=1).clip(min=0.0)
+        t_exit = np.min(np.maximum(t_a, t_b), axis=1)
+        # Sample every half voxel; the miss segment ends half a step short of a hit's end point
+        # so that the end voxel stays a hit (it would be overwritten by the hit anyway).
+        step = 0.5
+        t_stop = np.minimum(length - np.where(hit_ok, step, 0.0), t_exit)
+        counts = np.ceil((t_stop - t_enter) / step).astype(np.intp).clip(min=0)
+
+        scratch = self._scratch
+        total = int(counts.sum())
+        if total > 0:
+            # Sample k of a ray sits at start + k * increment (float32: exact enough for
+            # indices below 2^16 and half the memory traffic of float64).
+            start = (o_v + u * t_enter[:, None]).astype(np.float32)
+            inc = (u * step).astype(np.float32)
+            # np.repeat is several times faster than gathering with a per-sample ray index.
+            first = np.cumsum(counts) - counts
+            k = np.arange(total, dtype=np.float32)
+            k -= np.repeat(first.astype(np.float32), counts)
+            flat = np.zeros(total, dtype=np.int32)
+            for axis, stride in ((0, ny * nz), (1, nz), (2, 1)):
+                c = np.repeat(inc[:, axis], counts)
+                c *= k
+                c += np.repeat(start[:, axis], counts)
+                flat += c.astype(np.int32) * np.int32(stride)
+            scratch[flat] = 1
+        # Hits overwrite misses (OctoMap: a voxel hit in this scan is not also missed).
+        hit_ends = ends_ok[hit_ok]
+        hidx = self.index_of(hit_ends)
+        inside = self.contains_index(hidx)
+        hidx = hidx[inside]
+        if hidx.shape[0]:
+            hflat = (hidx[:, 0] * ny + hidx[:, 1]) * nz + hidx[:, 2]
+            scratch[hflat] = 2
+        touched = np.flatnonzero(scratch)
+        if touched.shape[0] == 0:
+            return
+        kind = scratch[touched]
+        scratch[touched] = 0
+        delta = np.where(kind == 2, np.float32(L_HIT), np.float32(L_MISS))
+        flat_l = self.logodds.reshape(-1)
+        flat_o = self.observed.reshape(-1)
+        flat_l[touched] = np.clip(flat_l[touched] + delta, L_MIN, L_MAX)
+        flat_o[touched] = True
+        # The floor is given (flat world); rays never clear it.
+        floor = touched[touched % nz == 0]
+        flat_l[floor] = L_MAX
+
+    def integrate_scan(
+        self,
+        points_body_m: ArrayLike,
+        p_world_m: ArrayLike,
+        q_wb_xyzw: ArrayLike,
+        mount_height_m: float,
+        *,
+        no_return_dirs_body: ArrayLike | None = None,
+        max_range_m: float = 100.0,
+    ) -> None:
+        """Integrate one lidar scan taken at the pose (p_world_m, q_wb_xyzw).
+
+        Args:
+            points_body_m: (N, 3) returns in the body frame (FLU), metres.
+            p_world_m: (3,) body position at the scan.
+            q_wb_xyzw: (4,) body attitude at the scan.
+            mount_height_m: lidar origin at body (0, 0, mount_height_m).
+            no_return_dirs_body: optional (M, 3) directions (body frame) of rays without a return:
+                missed up to ``max_range_m`` (within the grid).
+            max_range_m: the lidar's range for those rays.
+        """
+        R = rotation_matrix_xyzw(q_wb_xyzw)
+        p = np.asarray(p_world_m, dtype=float).reshape(3)
+        origin = p + R[:, 2] * mount_height_m
+        ends = np.asarray(points_body_m, dtype=float).reshape(-1, 3) @ R.T + p
+        hit = np.ones(ends.shape[0], dtype=bool)
+        if no_return_dirs_body is not None:
+            dirs = np.asarray(no_return_dirs_body, dtype=float).reshape(-1, 3) @ R.T
+            dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
+            ends = np.vstack([ends, origin + dirs * max_range_m])
+            hit = np.concatenate([hit, np.zeros(dirs.shape[0], dtype=bool)])
+        self.integrate_rays(origin, ends, hit)
+
+    def integrate_range(
+        self,
+        origin_world_m: ArrayLike,
+        direction_world: ArrayLike,
+        range_m: float | None,
+        max_range_m: float,
+    ) -> None:
+        """Integrate one height-sensor reading as a single ray (``None``: no return)."""
+        o = np.asarray(origin_world_m, dtype=float).reshape(3)
+        u = np.asarray(direction_world, dtype=float).reshape(3)
+        u = u / np.linalg.norm(u)
+        if range_m is None:
+            self.integrate_rays(o, (o + u * max_range_m)[None, :], np.array([False]))
+        else:
+            self.integrate_rays(o, (o + u * range_m)[None, :], np.array([True]))
+
+    # ------------------------------------------------------------------ priors
+    @classmethod
+    def from_boxes(
+        cls,
+        boxes: Sequence[Box],
+        bounds: Bounds,
+        resolution_m: float = 0.1,
+        floor_z_m: float = 0.0,
+    ) -> OccupancyMap:
+        """Rasterise a known world into a map: boxes occupied (L_max), the rest free (L_min).
+
+        A voxel is occupied when it overlaps a box (strict overlap of the voxel's cube with the
+        box, tested at the voxel centre against the box grown by half a voxel), so a 5 cm wall
+        still shows up and a wall whose faces lie on voxel boundaries is not thickened.
+        """
+        m = cls(bounds, resolution_m, floor_z_m)
+        m.logodds.fill(L_MIN)
+        m.observed.fill(True)
+        m.logodds[:, :, 0] = L_MAX
+        m.add_boxes(boxes)
+        return m
+
+    def add_boxes(self, boxes: Sequence[Box]) -> None:
+        """Mark the voxels overlapping each box occupied and observed."""
+        res = self.resolution_m
+        shape = np.array(self.shape)
+        for box in boxes:
+            c = np.asarray(box.center_m, dtype=float)
+            half = 0.5 * np.asarray(box.size_m, dtype=float)
+            cy, sy = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
+            # Half extents of the box's world-aligned bounding box.
+            ext = np.array(
+                [abs(cy) * half[0] + abs(sy) * half[1], abs(sy) * half[0] + abs(cy) * half[1]]
+            )
+            ext3 = np.array([ext[0], ext[1], half[2]])
+            lo = np.clip(self.index_of(c - ext3 - res), 0, shape)
+            hi = np.clip(self.index_of(c + ext3 + res) + 1, 0, shape)
+            if np.any(hi <= lo):
+                continue
+            ii, jj, kk = np.meshgrid(
+                np.arange(lo[0], hi[0]),
+                np.arange(lo[1], hi[1]),
+                np.arange(lo[2], hi[2]),
+                indexing="ij",
+            )
+            centres = self.origin_m + (np.stack([ii, jj, kk], axis=-1) + 0.5) * res
+            rel = centres - c
+            local_x = cy * rel[..., 0] + sy * rel[..., 1]
+            local_y = -sy * rel[..., 0] + cy * rel[..., 1]
+            tol = 0.5 * res - 1e-9
+            inside = (
+                (np.abs(local_x) < half[0] + tol)
+                & (np.abs(local_y) < half[1] + tol)
+                & (np.abs(rel[..., 2]) < half[2] + tol)
+            )
+            sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
+            self.logodds[sub][inside] = L_MAX
+            self.observed[sub][inside] = True
+
+    def copy(self) -> OccupancyMap:
+        """Return an independent copy."""
+        other = OccupancyMap.__new__(OccupancyMap)
+        other.resolution_m = self.resolution_m
+        other.floor_z_m = self.floor_z_m
+        other.floor_band_m = self.floor_band_m
+        other.origin_m = self.origin_m.copy()
+        other.shape = self.shape
+        other.logodds = self.logodds.copy()
+        other.observed = self.observed.copy()
+        other._scratch = np.zeros(self.size, dtype=np.uint8)
+        return other

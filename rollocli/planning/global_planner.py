@@ -1,0 +1,438 @@
+"""The hybrid global planner: A* over the ground/flight lattice, minimising energy.
+
+The search runs over integer node ids with the node weights and vertical edges precomputed by
+:class:`~rollocli.planning.lattice.Lattice` (numpy), in a plain ``heapq`` loop over Python lists,
+which is what keeps a test-course-sized plan within tens of milliseconds. The heuristic,
+``c_min × horizontal distance``, is consistent (see the lattice's docstring), so the first goal
+node popped is optimal.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from rollocli.config.profile import Profile
+from rollocli.errors import RolloError
+from rollocli.mapping.distance import MapView
+from rollocli.planning.costs import EnergyModel, VehicleEnvelope
+from rollocli.planning.lattice import Lattice, LatticeOptions, Mobility
+from rollocli.vehicle.types import Mode
+
+__all__ = [
+    "GlobalPlannerOptions",
+    "HybridPath",
+    "LocalGoal",
+    "NoPathError",
+    "astar",
+    "local_goal",
+    "nearest_node_index",
+    "plan",
+]
+
+INF = math.inf
+
+
+class NoPathError(RolloError):
+    """No path joins the start and the goal on the map (or one of them is unusable)."""
+
+    exit_code = 1
+
+    def __init__(self, message: str) -> None:
+        self.message = message
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class GlobalPlannerOptions:
+    """Options of :func:`plan`.
+
+    Attributes:
+        mobility: hybrid, roll-only or fly-only.
+        lattice: lattice spacing, flight heights and cost weights.
+        goal_mode: the mode the path must end in; None: rolling when the goal cell can be rolled
+            on (and rolling is allowed), else flying.
+        snap_radius_m: start and goal move to the nearest usable node within this distance.
+        rolling_speed_m_s, flying_speed_m_s: nominal speeds for energy and time.
+    """
+
+    mobility: Mobility = Mobility.HYBRID
+    lattice: LatticeOptions = field(default_factory=LatticeOptions)
+    goal_mode: Mode | None = None
+    snap_radius_m: float = 0.6
+    rolling_speed_m_s: float = 0.3
+    flying_speed_m_s: float = 0.3
+
+
+@dataclass(frozen=True)
+class HybridPath:
+    """A planned hybrid path.
+
+    Attributes:
+        nodes: [(x, y, z, mode)] world positions (the axle over the surface for rolling nodes) and
+            the mobility mode (``Mode.ROLLING`` or ``Mode.FLYING``) at each node.
+        length_m: total path length (vertical take-off and landing segments included).
+        rolling_distance_m, flying_distance_m: length rolled and flown (vertical segments flown).
+        takeoffs: number of take-offs.
+        estimated_energy_j: energy at the nominal speeds (no obstacle or unknown weights).
+        estimated_time_s: duration at the nominal speeds, transitions included.
+        planning_time_s: wall time of :func:`plan` (lattice and search).
+        cost_j: the search's cost (energy with the obstacle and unknown weights).
+        expanded: nodes the search expanded.
+    """
+
+    nodes: list[tuple[float, float, float, Mode]]
+    length_m: float
+    rolling_distance_m: float
+    flying_distance_m: float
+    takeoffs: int
+    estimated_energy_j: float
+    estimated_time_s: float
+    planning_time_s: float
+    cost_j: float
+    expanded: int = 0
+
+    def points_m(self) -> NDArray[np.float64]:
+        """Return the node positions as an (N, 3) array."""
+        return np.array([n[:3] for n in self.nodes], dtype=float).reshape(-1, 3)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the ``rollo plan --json`` record."""
+        return {
+            "length_m": self.length_m,
+            "rolling_distance_m": self.rolling_distance_m,
+            "flying_distance_m": self.flying_distance_m,
+            "takeoffs": self.takeoffs,
+            "estimated_energy_j": self.estimated_energy_j,
+            "estimated_time_s": self.estimated_time_s,
+            "planning_time_s": self.planning_time_s,
+            "path": [[x, y, z, mode.value] for x, y, z, mode in self.nodes],
+        }
+
+
+class LocalGoal(NamedTuple):
+    """The local planner's goal taken from the global path (paper, "Local Waypoint Generation")."""
+
+    point_m: NDArray[np.float64]
+    mode: Mode
+    mode_change_ahead: bool
+
+
+# ---------------------------------------------------------------------- search
+def astar(
+    lattice: Lattice, start: int, goals: set[int], goal_xy_m: tuple[float, float]
+) -> tuple[list[int], float, int]:
+    """Run A* on the lattice from ``start`` to any node of ``goals``.
+
+    Returns:
+        (node ids from start to goal, cost in J, nodes expanded).
+
+    Raises:
+        NoPathError: the goals cannot be reached.
+    """
+    plane = lattice.plane
+    nb2 = lattice.nb + 2
+    layers = lattice.layers
+    w: list[float] = lattice.weight.reshape(-1).tolist()
+    hplane: list[float] = lattice.heuristic_plane(goal_xy_m).reshape(-1).tolist()
+    up_layer: list[int] = lattice.takeoff_layer.reshape(-1).tolist()
+    up_j: list[float] = lattice.takeoff_j.reshape(-1).tolist()
+    down_j: list[float] = lattice.landing_j.reshape(-1).tolist()
+    s = lattice.spacing_m
+    diag = s * math.sqrt(2.0)
+    # Per layer: (id offset, half the edge's length × J/m), so cost = k × (2 + w_u + w_v).
+    moves = [
+        [
+            (du, 0.5 * length * float(c))
+            for du, length in (
+                (1, s),
+                (-1, s),
+                (nb2, s),
+                (-nb2, s),
+                (nb2 + 1, diag),
+                (nb2 - 1, diag),
+                (-nb2 + 1, diag),
+                (-nb2 - 1, diag),
+            )
+        ]
+        for c in lattice.cost_per_m
+    ]
+    climb = [
+        0.5 * float(lattice.layer_z_m[n + 1] - lattice.layer_z_m[n]) * float(lattice.cost_per_m[n])
+        if 1 <= n < layers - 1
+        else 0.0
+        for n in range(layers)
+    ]
+
+    n_nodes = plane * layers
+    g = [INF] * n_nodes
+    parent = [-1] * n_nodes
+    closed = bytearray(n_nodes)
+    g[start] = 0.0
+    heap: list[tuple[float, int]] = [(hplane[start % plane], start)]
+    push = heapq.heappush
+    pop = heapq.heappop
+    expanded = 0
+    found = -1
+    while heap:
+        _, u = pop(heap)
+        if closed[u]:
+            continue
+        closed[u] = 1
+        expanded += 1
+        if u in goals:
+            found = u
+            break
+        gu = g[u]
+        wu = w[u]
+        layer, cell = divmod(u, plane)
+        for du, k in moves[layer]:
+            v = u + du
+            wv = w[v]
+            if wv == INF or closed[v]:
+                continue
+            ng = gu + k * (2.0 + wu + wv)
+            if ng < g[v]:
+                g[v] = ng
+                parent[v] = u
+                push(heap, (ng + hplane[cell + du], v))
+        # Vertical edges: (target, cost).
+        vertical: list[tuple[int, float]] = []
+        top = up_layer[cell]
+        if layer == 0:
+            if top:
+                vertical.append((top * plane + cell, up_j[cell]))
+        else:
+            if layer == top:
+                vertical.append((cell, down_j[cell]))
+            if layer + 1 < layers:
+                v = u + plane
+                vertical.append((v, climb[layer] * (2.0 + wu + w[v])))
+            if layer > 1:
+                v = u - plane
+                vertical.append((v, climb[layer - 1] * (2.0 + wu + w[v])))
+        h = hplane[cell]
+        for v, c in vertical:
+            if w[v] == INF or closed[v]:
+                continue
+            ng = gu + c
+            if ng < g[v]:
+                g[v] = ng
+                parent[v] = u
+                push(heap, (ng + h, v))
+    if found < 0:
+        msg = f"no path to the goal ({expanded} nodes expanded)"
+        raise NoPathError(msg)
+    path = [found]
+    while path[-1] != start:
+        path.append(parent[path[-1]])
+    path.reverse()
+    return path, g[found], expanded
+
+
+# ---------------------------------------------------------------------- planning
+def _nearest_usable(
+    lattice: Lattice, p: NDArray[np.float64], layers: list[int], radius_m: float
+) -> list[int]:
+    """Usable node ids of ``layers`` nearest (horizontally) to ``p`` within ``radius_m``."""
+    dx = lattice.x_m[:, None] - p[0]
+    dy = lattice.y_m[None, :] - p[1]
+    d2 = dx * dx + dy * dy
+    best: list[int] = []
+    best_d = INF
+    for layer in layers:
+        usable = np.isfinite(lattice.weight[layer])
+        if not usable.any():
+            continue
+        d = np.where(usable, d2, INF)
+        a, b = np.unravel_index(int(np.argmin(d)), d.shape)
+        if d[a, b] < best_d - 1e-12:
+            best_d = float(d[a, b])
+            best = [lattice.node_id(layer, int(a), int(b))]
+        elif abs(d[a, b] - best_d) <= 1e-12:
+            best.append(lattice.node_id(layer, int(a), int(b)))
+    if best_d > radius_m * radius_m:
+        return []
+    return best
+
+
+def _cell_of(lattice: Lattice, p: NDArray[np.float64]) -> tuple[int, int]:
+    a = int(np.argmin(np.abs(lattice.x_m[1:-1] - p[0]))) + 1
+    b = int(np.argmin(np.abs(lattice.y_m[1:-1] - p[1]))) + 1
+    return a, b
+
+
+def _nearest_layer(lattice: Lattice, z: float) -> int:
+    return 1 + int(np.argmin(np.abs(lattice.layer_z_m[1:] - z)))
+
+
+def plan(
+    map_view: MapView,
+    start_p_world_m: ArrayLike,
+    start_mode: Mode,
+    goal_p_world_m: ArrayLike,
+    profile: Profile,
+    *,
+    options: GlobalPlannerOptions | None = None,
+) -> HybridPath:
+    """Plan the least-energy hybrid path from the start to the goal.
+
+    Args:
+        map_view: the accumulated map's view (grid, 3-D obstacle distance, support map).
+        start_p_world_m: (3,) where the vehicle is.
+        start_mode: ``Mode.ROLLING`` or ``Mode.FLYING`` (a transition counts as its target mode).
+        goal_p_world_m: (3,) the goal; its z picks the flight layer only when the goal is flown.
+        profile: the vehicle (sizes, powers).
+        options: mobility, lattice and cost options.
+
+    Raises:
+        NoPathError: start or goal unusable, or no path between them.
+    """
+    t0 = time.perf_counter()
+    opts = options or GlobalPlannerOptions()
+    envelope = VehicleEnvelope.from_profile(profile)
+    energy = EnergyModel.from_profile(profile, opts.rolling_speed_m_s, opts.flying_speed_m_s)
+    lattice = Lattice.build(map_view, envelope, energy, opts.lattice, opts.mobility)
+    start_p = np.asarray(start_p_world_m, dtype=float).reshape(3)
+    goal_p = np.asarray(goal_p_world_m, dtype=float).reshape(3)
+    if lattice.layers == 1 and (
+        start_mode is not Mode.ROLLING or opts.mobility is Mobility.FLY_ONLY
+    ):
+        msg = "the map has no flight layer (its top is too low)"
+        raise NoPathError(msg)
+
+    flying_start = start_mode in (Mode.FLYING, Mode.TAKING_OFF)
+    start_layer = _nearest_layer(lattice, float(start_p[2])) if flying_start else 0
+    a, b = _cell_of(lattice, start_p)
+    start = lattice.node_id(start_layer, a, b)
+    if not math.isfinite(lattice.weight[start_layer, a, b]):
+        near = _nearest_usable(lattice, start_p, [start_layer], opts.snap_radius_m)
+        if near:
+            start = near[0]
+        elif lattice.feasible[start_layer, a, b]:
+            lattice.enable(start)  # the vehicle is there, even if its mobility forbids the mode
+        else:
+            msg = (
+                f"the start ({start_p[0]:.2f}, {start_p[1]:.2f}, {start_p[2]:.2f}) is too close "
+                "to an obstacle"
+            )
+            raise NoPathError(msg)
+
+    goal_layers = _goal_layers(lattice, goal_p, opts)
+    goals = set(_nearest_usable(lattice, goal_p, goal_layers, opts.snap_radius_m))
+    if not goals:
+        msg = (
+            f"the goal ({goal_p[0]:.2f}, {goal_p[1]:.2f}, {goal_p[2]:.2f}) is not reachable "
+            "in the allowed modes (inside or too close to an obstacle)"
+        )
+        raise NoPathError(msg)
+    goal_xy = (float(goal_p[0]), float(goal_p[1]))
+    ids, cost, expanded = astar(lattice, start, goals, goal_xy)
+    return _path(lattice, ids, cost, expanded, time.perf_counter() - t0)
+
+
+def _goal_layers(
+    lattice: Lattice, goal_p: NDArray[np.float64], opts: GlobalPlannerOptions
+) -> list[int]:
+    flight = [_nearest_layer(lattice, float(goal_p[2]))] if lattice.layers > 1 else []
+    if opts.goal_mode is Mode.ROLLING:
+        return [0]
+    if opts.goal_mode is Mode.FLYING:
+        return flight
+    if opts.mobility is Mobility.FLY_ONLY:
+        return flight
+    if opts.mobility is Mobility.ROLL_ONLY:
+        return [0]
+    a, b = _cell_of(lattice, goal_p)
+    rollable_near = _nearest_usable(lattice, goal_p, [0], lattice.spacing_m * 1.01)
+    if rollable_near or math.isfinite(lattice.weight[0, a, b]):
+        return [0]
+    return flight
+
+
+def _path(lattice: Lattice, ids: list[int], cost: float, expanded: int, dt: float) -> HybridPath:
+    energy = lattice.energy
+    nodes: list[tuple[float, float, float, Mode]] = []
+    for u in ids:
+        layer, _, _ = lattice.unravel(u)
+        x, y, z = lattice.position_m(u)
+        nodes.append((x, y, z, Mode.ROLLING if layer == 0 else Mode.FLYING))
+    rolled = flown = vertical_flown = 0.0
+    energy_j = time_s = 0.0
+    takeoffs = 0
+    for (x0, y0, z0, m0), (x1, y1, z1, m1) in itertools.pairwise(nodes):
+        d = math.dist((x0, y0, z0), (x1, y1, z1))
+        if m0 is Mode.ROLLING and m1 is Mode.ROLLING:
+            rolled += d
+            energy_j += d * energy.rolling_j_per_m
+            time_s += d / energy.rolling_speed_m_s
+        elif m0 is Mode.FLYING and m1 is Mode.FLYING:
+            flown += d
+            energy_j += d * energy.flying_j_per_m
+            time_s += d / energy.flying_speed_m_s
+        elif m0 is Mode.ROLLING:
+            takeoffs += 1
+            vertical_flown += d
+            energy_j += energy.takeoff_j(d)
+            time_s += energy.takeoff_s(d)
+        else:
+            vertical_flown += d
+            energy_j += energy.landing_j(d)
+            time_s += energy.landing_s(d)
+    return HybridPath(
+        nodes=nodes,
+        length_m=rolled + flown + vertical_flown,
+        rolling_distance_m=rolled,
+        flying_distance_m=flown + vertical_flown,
+        takeoffs=takeoffs,
+        estimated_energy_j=energy_j,
+        estimated_time_s=time_s,
+        planning_time_s=dt,
+        cost_j=cost,
+        expanded=expanded,
+    )
+
+
+# ---------------------------------------------------------------------- following
+def nearest_node_index(path: HybridPath, p_now: ArrayLike, from_index: int = 0) -> int:
+    """Return the index of the path node nearest to ``p_now`` (3-D), at or after ``from_index``."""
+    pts = path.points_m()[from_index:]
+    if pts.shape[0] == 0:
+        return max(len(path.nodes) - 1, 0)
+    d = np.linalg.norm(pts - np.asarray(p_now, dtype=float).reshape(3), axis=1)
+    return from_index + int(np.argmin(d))
+
+
+def local_goal(path: HybridPath, p_now: ArrayLike, n_ahead: int, from_index: int = 0) -> LocalGoal:
+    """Return the n-th node ahead of the vehicle on the path as the local goal.
+
+    If the mode changes before that node, the goal is the last node of the current mode (where
+    the take-off or landing happens), with the new mode and ``mode_change_ahead`` True.
+
+    Args:
+        path: the global path.
+        p_now: (3,) the vehicle's position.
+        n_ahead: how many nodes ahead (paper: "the n-th node further along the path").
+        from_index: ignore nodes before this one (progress so far), so a path that passes close
+            to itself is not followed backwards.
+    """
+    if not path.nodes:
+        msg = "the path is empty"
+        raise NoPathError(msg)
+    i = nearest_node_index(path, p_now, from_index)
+    mode_now = path.nodes[i][3]
+    last = len(path.nodes) - 1
+    target = min(i + max(n_ahead, 1), last)
+    for j in range(i + 1, target + 1):
+        if path.nodes[j][3] is not mode_now:
+            x, y, z, _ = path.nodes[j - 1]
+            return LocalGoal(np.array([x, y, z]), path.nodes[j][3], True)
+    x, y, z, mode = path.nodes[target]
+    return LocalGoal(np.array([x, y, z]), mode, False)

@@ -1,0 +1,376 @@
+"""The hybrid local planner: motion primitives in the flat outputs, scored against a KD-tree.
+
+Paper, "Local Planning". End points lie on an arc at ``horizon_m`` around the vehicle, ±135°
+about its heading (its velocity when moving, else its yaw): in the horizontal plane when rolling
+(2-D polynomials on the support surface), and also above and below it at several elevation angles
+when flying (3-D + yaw). Each primitive is a degree-9 polynomial from the current position and
+velocity to the end point, arriving at the nominal speed along the radial direction, with zero
+acceleration, jerk and snap at both ends; a "stop" primitive ending at rest where the vehicle is
+is always added, so a vehicle boxed in by near-collisions can still brake.
+
+Scoring at ``query_points`` times along each primitive (the start excluded), with d the distance to
+the nearest obstacle point (cKDTree over the latest point cloud plus the local map's occupied
+voxels near the vehicle):
+
+* ``d < radius``: ``C_collision = 1e6``;
+* ``d < buffer_m``: ``C_collision = 100·W_g − d`` (near collision);
+* ``C_goal = W_g · |end − goal|``; the lowest ``C_collision + C_goal`` wins.
+
+The buffer is an absolute distance like the paper's. The paper's 1 m does not fit rollo's 1.2 m
+corridors: no point of such a corridor is more than 0.6 m from a wall, so every primitive would be
+"near collision", every one would carry the same 100·W_g, and the planner would lose the
+distinction between free and near-collision primitives. 0.5 m leaves the middle 0.2 m of a
+1.2 m corridor free and still exceeds both vehicle radii (0.325 m rolling, 0.39 m flying).
+
+For rolling primitives the support under the wheels is not an obstacle: points lower than the
+surface under the vehicle plus ``max_step_m`` are dropped from the tree, and, given a support map,
+a query point over a surface more than ``max_step_m`` away from the current one counts as a
+collision (a platform's rim, a step too high).
+
+Localization-free mode (paper, "Localization-free robustness"): the same primitives from the origin
+of a vehicle-centred, world-oriented frame, scored against the instantaneous point cloud in that
+frame; the set-point then carries velocity and acceleration only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from rollocli.config.profile import Profile
+from rollocli.geometry.frames import rotation_matrix_xyzw
+from rollocli.mapping.support import SupportMap
+from rollocli.planning.costs import VehicleEnvelope
+from rollocli.planning.polynomial import FlatPolynomials, hermite_weights
+from rollocli.vehicle.types import Mode
+
+__all__ = [
+    "C_COLLISION",
+    "LocalPlan",
+    "LocalPlanner",
+    "LocalPlannerOptions",
+    "ObstaclePoints",
+    "Setpoint",
+    "cloud_to_level",
+    "cloud_to_world",
+]
+
+#: Cost of a primitive in collision (paper).
+C_COLLISION = 1e6
+
+
+@dataclass(frozen=True)
+class LocalPlannerOptions:
+    """Options of the local planner.
+
+    Attributes:
+        horizon_m: distance of the end points from the vehicle.
+        azimuth_span_deg: end points from -span to +span about the heading.
+        azimuth_count: end points per arc (≥ 25).
+        elevations_deg: elevation angles of the flying arcs (0 included).
+        rolling_speed_m_s, flying_speed_m_s: nominal speed at the end point; the duration is
+            horizon / speed.
+        query_points: query times per primitive (τ = 1/Q … 1).
+        buffer_m: near-collision distance (see the module docstring for why not the paper's 1 m).
+        goal_weight: W_g.
+        setpoint_ahead_s: the set-point is taken this long after the primitive's start.
+        max_step_m: step height the wheels climb; lower points are support when rolling.
+        include_stop: add the primitive that brakes to rest where the vehicle is.
+    """
+
+    horizon_m: float = 1.0
+    azimuth_span_deg: float = 135.0
+    azimuth_count: int = 41
+    elevations_deg: tuple[float, ...] = (-30.0, -15.0, 0.0, 15.0, 30.0)
+    rolling_speed_m_s: float = 0.3
+    flying_speed_m_s: float = 0.3
+    query_points: int = 8
+    buffer_m: float = 0.5
+    goal_weight: float = 10.0
+    setpoint_ahead_s: float = 0.3
+    max_step_m: float = 0.1
+    include_stop: bool = True
+
+
+@dataclass(frozen=True)
+class ObstaclePoints:
+    """Obstacle points for one planning cycle and their KD-tree (None when there are none)."""
+
+    points_m: NDArray[np.float64]
+    tree: cKDTree | None
+
+    @classmethod
+    def build(
+        cls,
+        cloud_m: ArrayLike,
+        voxels_m: ArrayLike | None = None,
+        center_m: ArrayLike | None = None,
+        crop_radius_m: float | None = None,
+        min_z_m: float | None = None,
+    ) -> ObstaclePoints:
+        """Stack the point cloud and the map's voxels, crop them, and build the tree.
+
+        Args:
+            cloud_m: (N, 3) points in the planning frame (world, or vehicle-centred level).
+            voxels_m: optional (M, 3) occupied voxel centres in the same frame.
+            center_m: (3,) crop centre (the vehicle); with ``crop_radius_m``.
+            crop_radius_m: drop points farther than this from ``center_m`` (cheaper tree).
+            min_z_m: drop points at or below this height (the support under a rolling vehicle).
+        """
+        pts = np.asarray(cloud_m, dtype=float).reshape(-1, 3)
+        if voxels_m is not None:
+            pts = np.vstack([pts, np.asarray(voxels_m, dtype=float).reshape(-1, 3)])
+        keep = np.ones(pts.shape[0], dtype=bool)
+        if center_m is not None and crop_radius_m is not None:
+            d = pts - np.asarray(center_m, dtype=float).reshape(3)
+            keep &= np.einsum("ij,ij->i", d, d) <= crop_radius_m * crop_radius_m
+        if min_z_m is not None:
+            keep &= pts[:, 2] > min_z_m
+        pts = pts[keep]
+        if pts.shape[0] == 0:
+            return cls(pts, None)
+        # Leaves of 32 points: queries ~30 % faster than the default 16 on lidar-dense walls.
+        return cls(pts, cKDTree(pts, leafsize=32))
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """What the local planner hands the controller (plain arrays; world ENU).
+
+    Attributes:
+        p_world_m: (3,) position, or None in localization-free mode (velocity only).
+        v_world_m_s: (3,) velocity.
+        a_world_m_s2: (3,) acceleration (feed-forward).
+        yaw_rad: heading.
+        yaw_rate_rad_s: heading rate.
+    """
+
+    p_world_m: NDArray[np.float64] | None
+    v_world_m_s: NDArray[np.float64]
+    a_world_m_s2: NDArray[np.float64]
+    yaw_rad: float
+    yaw_rate_rad_s: float
+
+
+@dataclass(frozen=True)
+class LocalPlan:
+    """One planning cycle's primitives, their costs and the chosen set-point.
+
+    Attributes:
+        mode: rolling or flying.
+        trajectories: the primitives (D = 3 positions; yaw separately).
+        query_m: (P, Q, 3) query points.
+        min_distance_m: (P,) least obstacle distance over each primitive's query points (inf if
+            beyond the buffer).
+        collision_cost: (P,), goal_cost: (P,), cost: (P,) their sum.
+        best: index of the lowest-cost primitive.
+        setpoint: the set-point ``setpoint_ahead_s`` along the best primitive.
+    """
+
+    mode: Mode
+    trajectories: FlatPolynomials
+    query_m: NDArray[np.float64]
+    min_distance_m: NDArray[np.float64]
+    collision_cost: NDArray[np.float64]
+    goal_cost: NDArray[np.float64]
+    cost: NDArray[np.float64]
+    best: int
+    setpoint: Setpoint
+
+
+def cloud_to_world(
+    points_body_m: ArrayLike, p_world_m: ArrayLike, q_wb_xyzw: ArrayLike
+) -> NDArray[np.float64]:
+    """Transform body-frame (FLU) points to the world frame: ``R p + t`` (N, 3)."""
+    R = rotation_matrix_xyzw(q_wb_xyzw)
+    pts = np.asarray(points_body_m, dtype=float).reshape(-1, 3)
+    return np.asarray(pts @ R.T + np.asarray(p_world_m, dtype=float).reshape(3), dtype=float)
+
+
+def cloud_to_level(points_body_m: ArrayLike, q_wb_xyzw: ArrayLike) -> NDArray[np.float64]:
+    """Rotate body-frame points into the vehicle-centred world-oriented frame (no position)."""
+    R = rotation_matrix_xyzw(q_wb_xyzw)
+    return np.asarray(np.asarray(points_body_m, dtype=float).reshape(-1, 3) @ R.T, dtype=float)
+
+
+class LocalPlanner:
+    """Generate, score and choose motion primitives (see the module docstring)."""
+
+    def __init__(self, profile: Profile, options: LocalPlannerOptions | None = None) -> None:
+        """Precompute the arcs and the polynomial weights at the query times."""
+        self.options = options or LocalPlannerOptions()
+        self.envelope = VehicleEnvelope.from_profile(profile)
+        o = self.options
+        span = math.radians(o.azimuth_span_deg)
+        self._azimuths = np.linspace(-span, span, o.azimuth_count)
+        self._tau = np.arange(1, o.query_points + 1) / o.query_points
+        self._H = hermite_weights(self._tau, 0)  # (Q, 4)
+        # Unit directions relative to heading 0: rolling (A, 3) and flying (E·A, 3).
+        az = self._azimuths
+        self._dirs_rolling = np.stack([np.cos(az), np.sin(az), np.zeros_like(az)], axis=1)
+        el = np.radians(np.asarray(o.elevations_deg, dtype=float))
+        E, A = np.meshgrid(el, az, indexing="ij")
+        self._dirs_flying = np.stack(
+            [np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1
+        ).reshape(-1, 3)
+
+    def radius_m(self, mode: Mode) -> float:
+        """Collision radius of the vehicle in a mode."""
+        if mode is Mode.ROLLING:
+            return self.envelope.rolling_radius_m
+        return self.envelope.flying_radius_m
+
+    def crop_radius_m(self) -> float:
+        """Obstacle points farther than this from the vehicle cannot change any cost."""
+        return self.options.horizon_m * 1.5 + self.options.buffer_m
+
+    def obstacles(
+        self,
+        cloud_m: ArrayLike,
+        voxels_m: ArrayLike | None,
+        p_m: ArrayLike,
+        mode: Mode,
+    ) -> ObstaclePoints:
+        """Build the cycle's obstacle tree; for rolling, without the support under the wheels.
+
+        Args:
+            cloud_m: (N, 3) the latest point cloud in the planning frame.
+            voxels_m: (M, 3) occupied voxel centres of the local map near the vehicle, or None.
+            p_m: (3,) the vehicle in the same frame (its z is the axle's when rolling).
+            mode: rolling or flying.
+        """
+        p = np.asarray(p_m, dtype=float).reshape(3)
+        min_z = None
+        if mode is Mode.ROLLING:
+            min_z = p[2] - self.envelope.wheel_radius_m + self.options.max_step_m
+        return ObstaclePoints.build(cloud_m, voxels_m, p, self.crop_radius_m(), min_z)
+
+    def primitives(
+        self, p_m: ArrayLike, v_m_s: ArrayLike, yaw_rad: float, mode: Mode
+    ) -> tuple[FlatPolynomials, NDArray[np.float64]]:
+        """Return the primitives (D = 3) and their end yaws (P,) from the current state."""
+        o = self.options
+        p = np.asarray(p_m, dtype=float).reshape(3)
+        v = np.asarray(v_m_s, dtype=float).reshape(3).copy()
+        rolling = mode is Mode.ROLLING
+        if rolling:
+            v[2] = 0.0
+        speed_xy = math.hypot(v[0], v[1])
+        heading = math.atan2(v[1], v[0]) if speed_xy > 0.05 else yaw_rad
+        c, s = math.cos(heading), math.sin(heading)
+        rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        dirs = (self._dirs_rolling if rolling else self._dirs_flying) @ rot.T
+        speed = o.rolling_speed_m_s if rolling else o.flying_speed_m_s
+        ends = p + o.horizon_m * dirs
+        v1 = speed * dirs
+        T = np.full(dirs.shape[0], o.horizon_m / speed)
+        yaw_end = np.arctan2(dirs[:, 1], dirs[:, 0])
+        if o.include_stop:
+            ends = np.vstack([ends, p])
+            v1 = np.vstack([v1, np.zeros(3)])
+            # Brake over a time that keeps the mean deceleration modest, at least 1 s.
+            T = np.append(T, max(1.0, 2.0 * float(np.linalg.norm(v)) / 0.5))
+            yaw_end = np.append(yaw_end, yaw_rad)
+        return FlatPolynomials.make(p, v, ends, v1, T), yaw_end
+
+    def select(
+        self,
+        p_m: ArrayLike,
+        v_m_s: ArrayLike,
+        yaw_rad: float,
+        mode: Mode,
+        goal_m: ArrayLike,
+        *,
+        obstacles: ObstaclePoints,
+        localized: bool = True,
+        support: SupportMap | None = None,
+    ) -> LocalPlan:
+        """Score the primitives and return the best one's set-point.
+
+        Args:
+            p_m: (3,) vehicle position (world); ignored when not localized (the origin is used).
+            v_m_s: (3,) velocity (world orientation).
+            yaw_rad: heading.
+            mode: ``Mode.ROLLING`` or ``Mode.FLYING``.
+            goal_m: (3,) local goal: world point, or relative to the vehicle when not localized.
+            obstacles: from :meth:`obstacles`, in the same frame.
+            localized: False for the localization-free mode (velocity-only set-point).
+            support: the support map, to forbid rolling over steps (world frame only).
+        """
+        o = self.options
+        p = np.asarray(p_m, dtype=float).reshape(3) if localized else np.zeros(3)
+        goal = np.asarray(goal_m, dtype=float).reshape(3)
+        traj, yaw_end = self.primitives(p, v_m_s, yaw_rad, mode)
+        T = traj.duration_s[:, None, None]
+        H = self._H
+        q = (
+            H[None, :, 0, None] * traj.p0[:, None, :]
+            + H[None, :, 1, None] * (T * traj.v0[:, None, :])
+            + H[None, :, 2, None] * traj.p1[:, None, :]
+            + H[None, :, 3, None] * (T * traj.v1[:, None, :])
+        )  # (P, Q, 3)
+        P, Q = q.shape[0], q.shape[1]
+        if obstacles.tree is not None:
+            d, _ = obstacles.tree.query(q.reshape(-1, 3), k=1, distance_upper_bound=o.buffer_m)
+            d = np.asarray(d, dtype=float).reshape(P, Q)
+        else:
+            d = np.full((P, Q), np.inf)
+        if mode is Mode.ROLLING and support is not None and localized:
+            h_now = float(support.height_at(p[:2]))
+            step = np.abs(support.height_at(q[..., :2]) - h_now) > o.max_step_m + 1e-6
+            d = np.where(step, 0.0, d)
+        d_min = d.min(axis=1)
+        radius = self.radius_m(mode)
+        wg = o.goal_weight
+        collision = np.where(
+            d_min < radius, C_COLLISION, np.where(d_min < o.buffer_m, 100.0 * wg - d_min, 0.0)
+        )
+        goal_cost = wg * np.linalg.norm(traj.p1 - goal, axis=1)
+        cost = collision + goal_cost
+        best = int(np.argmin(cost))
+        setpoint = self._setpoint(traj, yaw_end, best, yaw_rad, mode=mode, localized=localized)
+        return LocalPlan(mode, traj, q, d_min, collision, goal_cost, cost, best, setpoint)
+
+    def _setpoint(
+        self,
+        traj: FlatPolynomials,
+        yaw_end: NDArray[np.float64],
+        best: int,
+        yaw_rad: float,
+        *,
+        mode: Mode,
+        localized: bool,
+    ) -> Setpoint:
+        t = min(self.options.setpoint_ahead_s, float(traj.duration_s[best]))
+        T = float(traj.duration_s[best])
+        tau = np.array([t / T])
+        boundary = np.stack(
+            [traj.p0[best], T * traj.v0[best], traj.p1[best], T * traj.v1[best]]
+        )  # (4, 3)
+        p = (hermite_weights(tau, 0) @ boundary)[0]
+        v = (hermite_weights(tau, 1) @ boundary)[0] / T
+        a = (hermite_weights(tau, 2) @ boundary)[0] / T**2
+        # Yaw: a flat output of its own (rest-to-rest, same polynomial family) when flying; the
+        # direction of travel when rolling (the wheels cannot slide sideways).
+        if mode is Mode.ROLLING:
+            speed = math.hypot(v[0], v[1])
+            yaw = math.atan2(v[1], v[0]) if speed > 0.02 else yaw_rad
+            yaw_rate = 0.0
+            if speed > 0.02:
+                yaw_rate = float((v[0] * a[1] - v[1] * a[0]) / (speed * speed))
+        else:
+            target = yaw_rad + math.remainder(float(yaw_end[best]) - yaw_rad, math.tau)
+            yb = np.array([yaw_rad, 0.0, target, 0.0])
+            yaw = float((hermite_weights(tau, 0) @ yb)[0])
+            yaw_rate = float((hermite_weights(tau, 1) @ yb)[0] / T)
+        return Setpoint(
+            p_world_m=p if localized else None,
+            v_world_m_s=v,
+            a_world_m_s2=a,
+            yaw_rad=math.remainder(yaw, math.tau),
+            yaw_rate_rad_s=yaw_rate,
+        )
