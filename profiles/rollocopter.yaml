@@ -3,6 +3,7 @@
 #   [paper]    measured in the paper
 #   [assumed]  not in the paper; the reason follows
 #   [calibrated] chosen so that the plant reproduces a number of the paper (which one follows)
+#   [tuned]    controller gains set with `rollo tune step-response` (the paper tunes the same way)
 # Frames: body FLU (x forward, y left, z up), origin at the centre of mass, which is on the axle.
 schema: rollo.profile/1
 name: rollocopter
@@ -35,7 +36,7 @@ wheels:
   width_m: 0.03            # [assumed] carbon honeycomb rim
   track_m: 0.62            # [assumed] wheels just outside the 0.5 m frame and its propellers
   friction: 0.8            # [assumed] rubber-faced rim on concrete
-  rolling_resistance: 0.02 # [assumed] C_rr of a hard rim on a smooth floor
+  rolling_resistance: 0.01 # [assumed] C_rr of a hard rim on a smooth indoor floor (0.005–0.015)
   bearing_damping_n_m_s: 0.001      # [assumed] "friction in the bearing ... negligible" (paper)
   prop_ground_clearance_m: 0.03     # [assumed] least tip clearance kept while pitched
 
@@ -112,9 +113,9 @@ controller:
     rate_yaw: {kp: 0.8, ki: 0.2, kd: 0.0, i_limit: 0.2} # [assumed]
   rolling:                   # the paper's rolling controller (section "Rolling Controller")
     position: {kp: 0.8}      # [assumed] pos_k_p
-    yaw: {kp: 0.6, kd: 0.25} # [assumed] psi_k_p, psi_k_d (N·m per rad, per rad/s)
-    velocity: {kp: 1.5, ki: 0.3, i_limit: 1.0}  # [assumed] vel_k_d, vel_k_I
-    pitch: {kp: 2.0, ki: 0.5, kd: 0.25, i_limit: 0.5}  # [assumed] pitch PID (N·m per rad)
+    yaw: {kp: 0.6, kd: 0.25} # [tuned] psi_k_p, psi_k_d (N·m per rad, per rad/s): yaw steps
+    velocity: {kp: 1.5, ki: 0.3, i_limit: 1.0}  # [tuned] vel_k_d, vel_k_I: velocity steps
+    pitch: {kp: 3.0, ki: 0.5, kd: 0.8, i_limit: 0.5}  # [tuned] pitch PID (N·m per rad): stand test
     roll: {kp: 1.0, kd: 0.1} # [assumed] roll held level
     max_velocity_m_s: 0.6
     pitch_limit_deg: 25.0    # [assumed]; the propeller clearance (derived) allows about 40°

@@ -1,6 +1,6 @@
 """Power, energy per metre, rolling/flying split and break-even from a normalised log.
 
-Plots live in :mod:`rollocli.analysis.plots` (the only matplotlib user), imported only on demand.
+Plots live in :mod:`rollocli.plotting.analysis` (the only matplotlib user), imported only on demand.
 """
 
 from rollocli.analysis.breakeven import BreakEven, break_even, hover_power_w

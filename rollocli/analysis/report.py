@@ -1,7 +1,7 @@
 """The analysis of one run: energy, power and distance per mode, break-even, data quality.
 
 Compute first (:func:`analyse` → :class:`Report`), present second (:meth:`Report.to_json`,
-:func:`format_text`, :mod:`rollocli.analysis.plots`).
+:func:`format_text`, :mod:`rollocli.plotting.analysis`).
 """
 
 from __future__ import annotations

@@ -138,7 +138,7 @@ def analyse(
             write_csv(csv_path, reports[0].data, reports[0].modes)
         written: list[str] = []
         if plot_dir is not None:
-            from rollocli.analysis.plots import plot_compare, plot_report  # noqa: PLC0415
+            from rollocli.plotting.analysis import plot_compare, plot_report  # noqa: PLC0415
 
             for report in reports:
                 written.extend(str(p) for p in plot_report(report, plot_dir))

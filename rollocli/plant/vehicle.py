@@ -17,14 +17,13 @@ from collections.abc import Sequence
 from typing import Any, Literal
 
 import numpy as np
-import pybullet
 from numpy.typing import NDArray
-from pybullet_utils import bullet_client
 
 from rollocli.config.profile import GRAVITY_M_S2, Profile
 from rollocli.geometry.frames import quat_multiply_xyzw
 from rollocli.geometry.shapes import Box
 from rollocli.plant.autopilot import Autopilot, Quat, Vec3
+from rollocli.plant.bullet import bullet_client, pybullet, quiet_stdout
 from rollocli.plant.model import WORLD_GROUP, build_vehicle, build_world
 from rollocli.plant.raycast import BoxRaycaster, lidar_directions
 from rollocli.plant.sensors import NoiseStream, OdomDrift, OdomOffset, quantise_angle
@@ -133,7 +132,8 @@ class Plant(Vehicle):
         self._lidar_on = lidar
         self._lidar_method: LidarMethod = lidar_method
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        self.client: Any = bullet_client.BulletClient(connection_mode=mode)
+        with quiet_stdout():
+            self.client: Any = bullet_client.BulletClient(connection_mode=mode)
         c = self.client
         c.setGravity(0.0, 0.0, -GRAVITY_M_S2)
         c.setPhysicsEngineParameter(
@@ -570,6 +570,10 @@ class Plant(Vehicle):
     def rotor_thrusts_n(self) -> NDArray[np.float64]:
         """Motor thrusts now, N (4,), before the ground-effect gain; order as the profile's."""
         return np.array(self._thrust)
+
+    def rotor_commands_n(self) -> NDArray[np.float64]:
+        """Thrusts the mixer commands now, N (4,), before the motor lag."""
+        return np.array(self._cmd)
 
     def rotor_forces_n(self) -> NDArray[np.float64]:
         """Forces the rotors apply now, N (4,): motor thrust × ground-effect gain."""

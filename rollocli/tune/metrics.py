@@ -99,6 +99,6 @@ def step_metrics(
         settling = math.nan
     else:
         settling = float(t_a[int(outside[-1]) + 1])
-    tail = max(1, int(round(x.size * tail_fraction)))
+    tail = max(1, round(x.size * tail_fraction))
     sse = float(final - np.mean(y[after][-tail:])) if x.size else math.nan
     return StepMetrics(rise, overshoot, settling, sse)

@@ -185,16 +185,16 @@ def test_adaptive_thrust_stays_between_floor_and_fixed() -> None:
             pitch_rad=float(rng.uniform(-0.4, 0.4)),
         )
         assert 4.0 <= f <= 12.6
-    # At rest, straight: 1.5 · C_rr m g / (sin 25° + C_rr cos 25°) = 1.5 · 0.8298 / 0.4407 = 2.82 N
-    # → the 4 N floor. A 90° yaw error needs 0.6 · π/2 / 0.016 = 59 N → the 12.6 N ceiling.
+    # At rest, straight: 1.5 · C_rr m g / (sin 25° + C_rr cos 25°) = 1.5 · 0.4149 / 0.4317 = 1.44 N
+    # (C_rr = 0.01) → the 4 N floor. A 90° yaw error needs 0.6 · π/2 / 0.016 = 59 N → the 12.6 N ceiling.
     assert ctrl.adaptive_thrust_n(0.0) == 4.0
     assert ctrl.adaptive_thrust_n(0.0, yaw_error_rad=math.pi / 2) == 12.6
-    # 1 m/s²: 1.5 (4.231 + 0.8298) / 0.44075 = 17.2 N → the ceiling as well; 0.3 m/s²: 7.144 N.
-    expected = (
-        1.5 * (0.3 * M_KG + 0.02 * M_KG * 9.80665) / (math.sin(LIMIT) + 0.02 * math.cos(LIMIT))
-    )
+    # 1 m/s²: 1.5 (4.231 + 0.4149) / 0.4317 = 16.1 N → the ceiling as well; 0.3 m/s²: 5.852 N.
+    crr = profile().wheels.rolling_resistance
+    assert crr == 0.01
+    expected = 1.5 * (0.3 * M_KG + crr * M_KG * 9.80665) / (math.sin(LIMIT) + crr * math.cos(LIMIT))
     assert ctrl.adaptive_thrust_n(0.3) == pytest.approx(expected, rel=1e-12)
-    assert expected == pytest.approx(7.1441, abs=1e-3)
+    assert expected == pytest.approx(5.8523, abs=1e-3)
 
 
 def test_adaptive_thrust_at_steady_03_m_s_is_well_below_fixed() -> None:

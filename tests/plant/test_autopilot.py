@@ -102,8 +102,10 @@ def test_rolling_pitch_law_by_hand() -> None:
     autopilot = Autopilot(PROFILE, 1 / 250)
     target = AttitudeTarget(0.0, _quat(0.0, 0.2, 0.0), 0.2, profile=ControlProfile.ROLLING)
     # θ = 0.05 nose down, pitching at 0.5 rad/s; one step of integral e·dt = 0.15/250.
+    gains = PROFILE.controller.rolling.pitch
+    assert (gains.kp, gains.ki, gains.kd) == (3.0, 0.5, 0.8)
     m = autopilot.rolling_moments(target, _quat(0.0, 0.05, 0.0), (0.0, 0.5, 0.0))
-    assert_allclose(m[1], 2.0 * 0.15 - 0.25 * 0.5 + 0.5 * 0.15 / 250, rtol=1e-9)
+    assert_allclose(m[1], 3.0 * 0.15 - 0.8 * 0.5 + 0.5 * 0.15 / 250, rtol=1e-9)
     # Roll held level: rolled left-wing-up (positive roll) gives a negative roll moment.
     m = autopilot.rolling_moments(target, _quat(0.1, 0.2, 0.0), (0.0, 0.0, 0.0))
     assert_allclose(m[0], -1.0 * 0.1, atol=1e-6)

@@ -27,9 +27,13 @@ def test_second_order_overshoot_by_hand() -> None:
     zeta, wn = 0.3, 4.0
     wd = wn * math.sqrt(1 - zeta**2)
     t = np.linspace(0.0, 20.0, 200_001)
-    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t))
+    y = 1 - np.exp(-zeta * wn * t) * (
+        np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * t)
+    )
     m = step_metrics(t + 1.0, 2.0 + 3.0 * y, 1.0, 2.0, 5.0)
-    assert m.overshoot_pct == pytest.approx(100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-3)
+    assert m.overshoot_pct == pytest.approx(
+        100 * math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2)), rel=1e-3
+    )
     assert m.settled
 
 

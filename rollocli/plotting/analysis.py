@@ -1,4 +1,4 @@
-"""PNG figures of a run (the only matplotlib user; imported only for ``--plot``, Agg backend)."""
+"""PNG figures of an analysed run (imported only for ``--plot``; Agg backend)."""
 
 from __future__ import annotations
 
