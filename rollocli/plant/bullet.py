@@ -1,38 +1,52 @@
 """pybullet, imported once and quietly.
 
-pybullet's C code prints its build time on import and ``argv[0]=`` on connect straight to file
-descriptor 1, which would corrupt ``--json`` output; both happen inside :func:`quiet_stdout`.
+pybullet's C code prints its build time on import (stderr) and ``argv[0]=`` on connect (stdout)
+straight to the file descriptors, which would corrupt ``--json`` output and the one-line error
+contract; both happen inside :func:`quiet_stdio`.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import sys
 from collections.abc import Iterator
 
-__all__ = ["bullet_client", "pybullet", "quiet_stdout"]
+__all__ = ["bullet_client", "pybullet", "quiet_stdio"]
+
+
+def _flush_c_stdio() -> None:
+    """Flush the C library's stdio buffers (a pipe makes printf fully buffered until exit)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).fflush(None)
 
 
 @contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Point file descriptor 1 at /dev/null for the duration, then restore it."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # a captured stream without a descriptor
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
+def quiet_stdio() -> Iterator[None]:
+    """Point file descriptors 1 and 2 at /dev/null for the duration, then restore them."""
+    fds: list[int] = []
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+            fds.append(stream.fileno())
+        except (AttributeError, OSError, ValueError):  # a captured stream without a descriptor
+            continue
+    saved = [os.dup(fd) for fd in fds]
     try:
         with open(os.devnull, "wb") as null:
-            os.dup2(null.fileno(), fd)
-            yield
+            for fd in fds:
+                os.dup2(null.fileno(), fd)
+            try:
+                yield
+            finally:
+                _flush_c_stdio()
     finally:
-        os.dup2(saved, fd)
-        os.close(saved)
+        for fd, copy in zip(fds, saved, strict=True):
+            os.dup2(copy, fd)
+            os.close(copy)
 
 
-with quiet_stdout():
+with quiet_stdio():
     import pybullet
     from pybullet_utils import bullet_client

@@ -23,7 +23,7 @@ from rollocli.config.profile import GRAVITY_M_S2, Profile
 from rollocli.geometry.frames import quat_multiply_xyzw
 from rollocli.geometry.shapes import Box
 from rollocli.plant.autopilot import Autopilot, Quat, Vec3
-from rollocli.plant.bullet import bullet_client, pybullet, quiet_stdout
+from rollocli.plant.bullet import bullet_client, pybullet, quiet_stdio
 from rollocli.plant.model import WORLD_GROUP, build_vehicle, build_world
 from rollocli.plant.raycast import BoxRaycaster, lidar_directions
 from rollocli.plant.sensors import NoiseStream, OdomDrift, OdomOffset, quantise_angle
@@ -132,7 +132,7 @@ class Plant(Vehicle):
         self._lidar_on = lidar
         self._lidar_method: LidarMethod = lidar_method
         mode = pybullet.GUI if gui else pybullet.DIRECT
-        with quiet_stdout():
+        with quiet_stdio():
             self.client: Any = bullet_client.BulletClient(connection_mode=mode)
         c = self.client
         c.setGravity(0.0, 0.0, -GRAVITY_M_S2)
