@@ -43,6 +43,7 @@ from scipy.spatial import cKDTree
 
 from rollocli.config.profile import Profile
 from rollocli.geometry.frames import rotation_matrix_xyzw
+from rollocli.mapping.occupancy import OccupancyMap
 from rollocli.mapping.support import SupportMap
 from rollocli.planning.costs import VehicleEnvelope
 from rollocli.planning.polynomial import FlatPolynomials, hermite_weights
@@ -74,7 +75,8 @@ class LocalPlannerOptions:
         elevations_deg: elevation angles of the flying arcs (0 included).
         rolling_speed_m_s, flying_speed_m_s: nominal speed at the end point; the duration is
             horizon / speed.
-        query_points: query times per primitive (τ = 1/Q … 1).
+        query_points: query times per primitive (τ = 1/Q … 1): 7 puts them ≈ 0.15 m apart
+            along a 1 m primitive, well inside both vehicle radii.
         buffer_m: near-collision distance (see the module docstring for why not the paper's 1 m).
         goal_weight: W_g.
         setpoint_ahead_s: the set-point is taken this long after the primitive's start.
@@ -88,7 +90,7 @@ class LocalPlannerOptions:
     elevations_deg: tuple[float, ...] = (-30.0, -15.0, 0.0, 15.0, 30.0)
     rolling_speed_m_s: float = 0.3
     flying_speed_m_s: float = 0.3
-    query_points: int = 8
+    query_points: int = 7
     buffer_m: float = 0.5
     goal_weight: float = 10.0
     setpoint_ahead_s: float = 0.3
@@ -231,23 +233,40 @@ class LocalPlanner:
     def obstacles(
         self,
         cloud_m: ArrayLike,
-        voxels_m: ArrayLike | None,
+        local_map: OccupancyMap | None,
         p_m: ArrayLike,
         mode: Mode,
     ) -> ObstaclePoints:
         """Build the cycle's obstacle tree; for rolling, without the support under the wheels.
 
+        The local map adds what the lidar's ±15° fan cannot see now (close low obstacles, the
+        ceiling): its occupied voxel centres near the vehicle, except voxels that already hold a
+        point of the cloud (the cloud is exact there, and the tree stays small).
+
         Args:
             cloud_m: (N, 3) the latest point cloud in the planning frame.
-            voxels_m: (M, 3) occupied voxel centres of the local map near the vehicle, or None.
+            local_map: the local window (same frame), or None (e.g. localization-free mode).
             p_m: (3,) the vehicle in the same frame (its z is the axle's when rolling).
             mode: rolling or flying.
         """
         p = np.asarray(p_m, dtype=float).reshape(3)
+        cloud = np.asarray(cloud_m, dtype=float).reshape(-1, 3)
         min_z = None
         if mode is Mode.ROLLING:
             min_z = p[2] - self.envelope.wheel_radius_m + self.options.max_step_m
-        return ObstaclePoints.build(cloud_m, voxels_m, p, self.crop_radius_m(), min_z)
+        crop = self.crop_radius_m()
+        voxels = None
+        if local_map is not None:
+            voxels = local_map.occupied_points_m(p, crop)
+            if voxels.shape[0] and cloud.shape[0]:
+                shape = np.array(local_map.shape)
+                vi = local_map.index_of(voxels)
+                ci = local_map.index_of(cloud)
+                ci = ci[local_map.contains_index(ci)]
+                vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
+                ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
+                voxels = voxels[~np.isin(vkey, ckey)]
+        return ObstaclePoints.build(cloud, voxels, p, crop, min_z)
 
     def primitives(
         self, p_m: ArrayLike, v_m_s: ArrayLike, yaw_rad: float, mode: Mode
