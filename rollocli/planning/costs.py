@@ -27,7 +27,9 @@ class VehicleEnvelope:
     """Collision sizes of the vehicle, metres.
 
     Attributes:
-        rolling_radius_m: horizontal half-width on the ground, wheel track/2 + wheel width/2.
+        rolling_radius_m: horizontal radius on the ground: the larger of the wheels' half-width
+            (track/2 + width/2) and the propeller tips' reach (the props stick out fore and aft
+            of the wheels and would touch a wall first in a hairpin).
         rolling_height_m: height above the surface it rolls on that must be free (the wheels'
             diameter plus a margin for the frame pitching).
         flying_radius_m: radius of the sphere that holds the vehicle in flight: the larger of the
@@ -50,7 +52,7 @@ class VehicleEnvelope:
         if profile.has_wheels:
             rim = math.hypot(half_width, w.radius_m)
             return cls(
-                rolling_radius_m=half_width,
+                rolling_radius_m=max(half_width, prop_reach),
                 rolling_height_m=2.0 * w.radius_m + 0.05,
                 flying_radius_m=max(prop_reach, rim, body_half),
                 wheel_radius_m=w.radius_m,

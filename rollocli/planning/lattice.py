@@ -31,25 +31,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
+from rollocli.config.mission import Mobility  # the mission's option is the planner's
 from rollocli.mapping.distance import MapView
 from rollocli.planning.costs import EnergyModel, VehicleEnvelope
 
 __all__ = ["Lattice", "LatticeOptions", "Mobility"]
 
 INF = math.inf
-
-
-class Mobility(Enum):
-    """Which modes a plan may use (the mission's ``mobility`` option)."""
-
-    HYBRID = "hybrid"
-    ROLL_ONLY = "roll-only"
-    FLY_ONLY = "fly-only"
 
 
 @dataclass(frozen=True)

@@ -269,10 +269,20 @@ class LocalPlanner:
         return ObstaclePoints.build(cloud, voxels, p, crop, min_z)
 
     def primitives(
-        self, p_m: ArrayLike, v_m_s: ArrayLike, yaw_rad: float, mode: Mode
+        self,
+        p_m: ArrayLike,
+        v_m_s: ArrayLike,
+        yaw_rad: float,
+        mode: Mode,
+        horizon_m: float | None = None,
     ) -> tuple[FlatPolynomials, NDArray[np.float64]]:
-        """Return the primitives (D = 3) and their end yaws (P,) from the current state."""
+        """Return the primitives (D = 3) and their end yaws (P,) from the current state.
+
+        ``horizon_m`` overrides the options' horizon (a local goal nearer than the horizon would
+        otherwise have every primitive overshoot it, into whatever lies beyond).
+        """
         o = self.options
+        horizon = o.horizon_m if horizon_m is None else horizon_m
         p = np.asarray(p_m, dtype=float).reshape(3)
         v = np.asarray(v_m_s, dtype=float).reshape(3).copy()
         rolling = mode is Mode.ROLLING
@@ -284,9 +294,9 @@ class LocalPlanner:
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         dirs = (self._dirs_rolling if rolling else self._dirs_flying) @ rot.T
         speed = o.rolling_speed_m_s if rolling else o.flying_speed_m_s
-        ends = p + o.horizon_m * dirs
+        ends = p + horizon * dirs
         v1 = speed * dirs
-        T = np.full(dirs.shape[0], o.horizon_m / speed)
+        T = np.full(dirs.shape[0], horizon / speed)
         yaw_end = np.arctan2(dirs[:, 1], dirs[:, 0])
         if o.include_stop:
             ends = np.vstack([ends, p])
@@ -307,6 +317,7 @@ class LocalPlanner:
         obstacles: ObstaclePoints,
         localized: bool = True,
         support: SupportMap | None = None,
+        horizon_m: float | None = None,
     ) -> LocalPlan:
         """Score the primitives and return the best one's set-point.
 
@@ -319,11 +330,12 @@ class LocalPlanner:
             obstacles: from :meth:`obstacles`, in the same frame.
             localized: False for the localization-free mode (velocity-only set-point).
             support: the support map, to forbid rolling over steps (world frame only).
+            horizon_m: primitive length for this cycle (None: the options' horizon).
         """
         o = self.options
         p = np.asarray(p_m, dtype=float).reshape(3) if localized else np.zeros(3)
         goal = np.asarray(goal_m, dtype=float).reshape(3)
-        traj, yaw_end = self.primitives(p, v_m_s, yaw_rad, mode)
+        traj, yaw_end = self.primitives(p, v_m_s, yaw_rad, mode, horizon_m)
         T = traj.duration_s[:, None, None]
         H = self._H
         q = (

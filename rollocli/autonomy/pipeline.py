@@ -1,0 +1,519 @@
+"""The paper's autonomy stack on any vehicle: mapping → hybrid global planner → local planner.
+
+Each stage is a scheduler task at its own rate (lidar-rate mapping, 2 Hz global planning on the
+accumulated map, local planning at the lidar rate, the controller at the boundary's 50 Hz). The
+pipeline sees only the :class:`~rollocli.vehicle.Vehicle` interface and is its controller's
+set-point source; the hybrid controller's mode manager stays the one owner of the mode: the
+pipeline only *requests* a take-off or landing through the set-point's mode.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from rollocli.config import Mission, Mobility, Profile
+from rollocli.control import HybridController, MotionSetpoint
+from rollocli.geometry import d_s1, yaw_from_quat_xyzw
+from rollocli.mapping import Mapper, MapView, OccupancyMap
+from rollocli.planning import (
+    GlobalPlannerOptions,
+    HybridPath,
+    LocalPlan,
+    LocalPlanner,
+    NoPathError,
+    VehicleEnvelope,
+    cloud_to_level,
+    cloud_to_world,
+    local_goal,
+    nearest_node_index,
+    plan,
+)
+from rollocli.recording import Recorder
+from rollocli.timing import Scheduler
+from rollocli.vehicle import Mode, StateEstimate, Vehicle
+
+__all__ = ["Autonomy", "AutonomyOptions", "Outcome", "plan_mission"]
+
+
+_TURN_ON_SPOT_RAD = math.radians(25.0)
+
+
+class Outcome(enum.Enum):
+    """How a mission ended."""
+
+    RUNNING = "running"
+    GOAL_REACHED = "goal_reached"
+    COLLISION = "collision"
+    TIMEOUT = "timeout"
+    NO_PATH = "no_path"
+
+
+@dataclass(frozen=True)
+class AutonomyOptions:
+    """Rates and tolerances of the pipeline.
+
+    Attributes:
+        map_rate_hz: lidar integration (the scan rate).
+        global_rate_hz: A* replanning on the accumulated map (paper: 1–2 Hz).
+        local_rate_hz: motion-primitive planning (paper: the point-cloud rate).
+        nodes_ahead: the local goal is this many path nodes ahead (0.2 m apart: 1 m).
+        transition_distance_m: request a take-off/landing this close to where the plan changes
+            mode.
+        localization_timeout_s: flying without an estimate this long → land (paper: hold, then
+            land; rolling simply stops).
+    """
+
+    map_rate_hz: float = 10.0
+    global_rate_hz: float = 2.0
+    local_rate_hz: float = 10.0
+    nodes_ahead: int = 5
+    transition_distance_m: float = 0.25
+    localization_timeout_s: float = 3.0
+
+
+def _goal_points(mission: Mission, profile: Profile) -> list[NDArray[np.float64]]:
+    """The mission's goals as axle-height points (a rolling goal sits a wheel radius up)."""
+    out = []
+    for x, y, z in mission.waypoints():
+        out.append(np.array([x, y, (0.0 if z is None else z) + profile.wheels.radius_m]))
+    return out
+
+
+def _prior(mission: Mission) -> OccupancyMap | None:
+    if not mission.known_map:
+        return None
+    return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1)
+
+
+def _planner_options(mission: Mission) -> GlobalPlannerOptions:
+    return GlobalPlannerOptions(mobility=Mobility(mission.mobility.value))
+
+
+def plan_mission(mission: Mission, profile: Profile, boxes_known: bool = True) -> list[HybridPath]:
+    """Plan every leg of a mission on its known map (``rollo plan``, and the energy prediction).
+
+    Args:
+        mission: the mission (its prior map, or all its boxes when ``boxes_known``).
+        profile: the vehicle.
+        boxes_known: plan on every box of the world (what the vehicle would find), else on the
+            prior map only (what it knows before it starts).
+
+    Raises:
+        NoPathError: a leg has no path.
+    """
+    envelope = VehicleEnvelope.from_profile(profile)
+    boxes = mission.boxes() if boxes_known else mission.prior_boxes()
+    grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1)
+    view = MapView.build(grid, envelope.rolling_radius_m, envelope.rolling_height_m)
+    x, y, z = mission.start_p_world_m
+    start = np.array([x, y, z + profile.wheels.radius_m])
+    mode = Mode.FLYING if mission.mobility is Mobility.FLY_ONLY else Mode.ROLLING
+    legs = []
+    for goal in _goal_points(mission, profile):
+        path = plan(view, start, mode, goal, profile, options=_planner_options(mission))
+        legs.append(path)
+        start = np.array(path.nodes[-1][:3])
+        mode = path.nodes[-1][3]
+    return legs
+
+
+@dataclass
+class Progress:
+    """What the pipeline has done so far (for summaries and the recorder)."""
+
+    goal_index: int = 0
+    path: HybridPath | None = None
+    path_index: int = 0
+    replans: int = 0
+    local_plan: LocalPlan | None = None
+    local_goal_m: NDArray[np.float64] | None = None
+    wanted_mode: Mode = Mode.ROLLING
+    events: list[tuple[float, str]] = field(default_factory=list)
+
+
+class Autonomy:
+    """The whole autonomy stack for one mission on one vehicle.
+
+    Args:
+        vehicle: the plant or the MAVLink link (only the :class:`Vehicle` interface is used).
+        profile: the vehicle profile.
+        mission: the mission (goals, mobility, prior map).
+        controller: the hybrid controller whose set-point source this is.
+        recorder: optional MCAP recorder for the path, local goal and primitives.
+        options: rates and tolerances.
+    """
+
+    def __init__(
+        self,
+        vehicle: Vehicle,
+        profile: Profile,
+        mission: Mission,
+        controller: HybridController,
+        recorder: Recorder | None = None,
+        options: AutonomyOptions | None = None,
+    ) -> None:
+        self.vehicle = vehicle
+        self.profile = profile
+        self.mission = mission
+        self.controller = controller
+        self.recorder = recorder
+        self.options = options or AutonomyOptions()
+        self.envelope = VehicleEnvelope.from_profile(profile)
+        self.mapper = Mapper(mission.bounds_m, profile, 0.1, prior=_prior(mission))
+        self.local_planner = LocalPlanner(profile)
+        self.goals = _goal_points(mission, profile)
+        self.progress = Progress()
+        self.outcome = Outcome.RUNNING
+        self._last_cloud_t = -math.inf
+        self._cloud_world: NDArray[np.float64] = np.zeros((0, 3))
+        self._cloud_level: NDArray[np.float64] = np.zeros((0, 3))
+        self._setpoint: MotionSetpoint | None = None
+        self._lost_since_s: float | None = None
+        self._view: MapView | None = None
+        self._fly_only = mission.mobility is Mobility.FLY_ONLY
+        if recorder is not None:
+            _register_schemas(recorder)
+
+    # --- scheduling -------------------------------------------------------------------------
+
+    def register(self, scheduler: Scheduler) -> None:
+        """Add the mapping, global and local planning tasks (the controller is added apart)."""
+        o = self.options
+        scheduler.add("autonomy.map", o.map_rate_hz, self.map_step)
+        scheduler.add("autonomy.global", o.global_rate_hz, self.global_step)
+        scheduler.add("autonomy.local", o.local_rate_hz, self.local_step)
+
+    @property
+    def done(self) -> bool:
+        """True once the mission ended (any outcome)."""
+        return self.outcome is not Outcome.RUNNING
+
+    @property
+    def goal_m(self) -> NDArray[np.float64] | None:
+        """The current goal, or None when every goal is reached."""
+        i = self.progress.goal_index
+        return self.goals[i] if i < len(self.goals) else None
+
+    def _event(self, t_s: float, text: str) -> None:
+        self.progress.events.append((t_s, text))
+        if self.recorder is not None:
+            self.recorder.event(t_s, "autonomy", text)
+
+    # --- mapping ----------------------------------------------------------------------------
+
+    def map_step(self, t_s: float) -> None:
+        """Integrate the newest lidar scan and the height sensors into the maps."""
+        est = self.vehicle.estimate()
+        if est is None:
+            return
+        if not est.valid:
+            if self._lost_since_s is None:
+                self._lost_since_s = t_s
+                self.mapper.localization_lost()
+                self._event(t_s, "localization lost: local map cleared")
+            cloud = self.vehicle.point_cloud()
+            if cloud is not None:
+                self._cloud_level = cloud_to_level(cloud.points_body_m, est.q_wb_xyzw)
+            return
+        if self._lost_since_s is not None:
+            self._event(t_s, "localization back")
+            self._lost_since_s = None
+        cloud = self.vehicle.point_cloud()
+        if cloud is not None and cloud.t_s > self._last_cloud_t:
+            self._last_cloud_t = cloud.t_s
+            self.mapper.integrate_scan(cloud, est.p_world_m, est.q_wb_xyzw)
+            self._cloud_world = cloud_to_world(cloud.points_body_m, est.p_world_m, est.q_wb_xyzw)
+            self._cloud_level = cloud_to_level(cloud.points_body_m, est.q_wb_xyzw)
+        down, up = self.vehicle.height_down(), self.vehicle.height_up()
+        self.mapper.integrate_heights(
+            None if down is None else down.range_m,
+            None if up is None else up.range_m,
+            est.p_world_m,
+            est.q_wb_xyzw,
+        )
+
+    # --- global planning --------------------------------------------------------------------
+
+    def global_step(self, t_s: float) -> None:
+        """Replan from the estimate to the current goal on the accumulated map (A*)."""
+        est = self.vehicle.estimate()
+        goal = self.goal_m
+        if est is None or not est.valid or goal is None or self.done:
+            return
+        mode = self.controller.mode
+        if mode in (Mode.TAKING_OFF, Mode.LANDING):
+            return  # replan once the transition is over
+        view = MapView.build(
+            self.mapper.global_map, self.envelope.rolling_radius_m, self.envelope.rolling_height_m
+        )
+        self._view = view
+        try:
+            path = plan(
+                view,
+                est.p_world_m,
+                mode,
+                goal,
+                self.profile,
+                options=_planner_options(self.mission),
+            )
+        except NoPathError as error:
+            if self.progress.path is None:
+                self.outcome = Outcome.NO_PATH
+                self._event(t_s, f"no path: {error}")
+            return
+        self.progress.path = path
+        self.progress.path_index = 0
+        self.progress.replans += 1
+        if self.recorder is not None:
+            _record_path(self.recorder, t_s, path)
+
+    # --- local planning ---------------------------------------------------------------------
+
+    def local_step(self, t_s: float) -> None:
+        """Pick the local goal, score the primitives, store the next set-point."""
+        est = self.vehicle.estimate()
+        if est is None or self.done:
+            return
+        mode = self.controller.mode
+        yaw = yaw_from_quat_xyzw(est.q_wb_xyzw)
+        if not est.valid:
+            self._localization_free(t_s, est, mode)
+            return
+        goal = self.goal_m
+        path = self.progress.path
+        if goal is None or path is None:
+            return
+        p = np.asarray(est.p_world_m, dtype=float)
+        # Reached?
+        flat = np.linalg.norm(goal[:2] - p[:2])
+        if flat < self.mission.tolerance_m and mode in (Mode.ROLLING, Mode.FLYING):
+            self._event(t_s, f"goal {self.progress.goal_index} reached")
+            self.progress.goal_index += 1
+            self.progress.path = None
+            if self.goal_m is None:
+                self.outcome = Outcome.GOAL_REACHED
+                self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)
+            else:
+                self.global_step(t_s)
+            return
+        i = nearest_node_index(path, p, self.progress.path_index)
+        self.progress.path_index = i
+        lg = local_goal(path, p, self.options.nodes_ahead, i)
+        self.progress.local_goal_m = lg.point_m
+        plan_mode = mode if mode in (Mode.ROLLING, Mode.FLYING) else self.progress.wanted_mode
+        wanted = plan_mode
+        if (
+            lg.mode_change_ahead
+            and np.linalg.norm(lg.point_m[:2] - p[:2]) < (self.options.transition_distance_m)
+        ) or not lg.mode_change_ahead:
+            wanted = lg.mode
+        if self._fly_only:
+            wanted = Mode.FLYING
+        self.progress.wanted_mode = wanted
+        if wanted is not plan_mode or mode in (Mode.TAKING_OFF, Mode.LANDING):
+            # A transition: the mode manager flies it; hold here meanwhile.
+            self._setpoint = MotionSetpoint.hold(t_s, p, wanted, yaw_rad=yaw)
+            return
+        obstacles = self.local_planner.obstacles(
+            self._cloud_world,
+            self.mapper.local_map,
+            p,
+            plan_mode,
+        )
+        support = None if self._view is None else self._view.support
+        # Primitives no longer than the way to the local goal (never shorter than 0.3 m).
+        horizon = float(
+            np.clip(np.linalg.norm(lg.point_m - p), 0.3, self.local_planner.options.horizon_m)
+        )
+        lp = self.local_planner.select(
+            p,
+            est.v_world_m_s,
+            yaw,
+            plan_mode,
+            lg.point_m,
+            obstacles=obstacles,
+            support=support,
+            horizon_m=horizon,
+        )
+        self.progress.local_plan = lp
+        self._setpoint = self._follow(t_s, p, lp, lg.point_m, plan_mode, yaw)
+        if self.recorder is not None:
+            _record_local(self.recorder, t_s, lp, lg.point_m, lg.mode)
+
+    def _follow(
+        self,
+        t_s: float,
+        p: NDArray[np.float64],
+        lp: LocalPlan,
+        goal_m: NDArray[np.float64],
+        mode: Mode,
+        yaw_rad: float | None = None,
+    ) -> MotionSetpoint:
+        """Turn the chosen primitive into the controller's set-point.
+
+        The set-point follows the chosen primitive's direction (towards its end point, where the
+        primitive means to go; its collision-free course is what its query points scored), at
+        the nominal speed and slowing down within 0.5 m of the local goal:
+
+        * rolling: a carrot ``L = v / pos_k_p`` ahead with no feed-forward and no heading, so the
+          paper's law steers ψ^d = atan2(e_y, e_x) onto the primitive and ^r v_x^d = v;
+        * flying: the position where the vehicle is plus the velocity feed-forward (and the
+          heading of travel), so the cascade flies the primitive's direction at v.
+
+        Taking the set-point a fixed time ahead *on* the primitive (the paper's other option)
+        starts from rest too slowly here: with zero acceleration, jerk and snap at the start of
+        a 3 s degree-9 primitive, the point 0.3 s ahead has barely moved.
+        """
+        end = lp.trajectories.p1[lp.best]
+        direction = end - p
+        if mode is Mode.ROLLING:
+            direction[2] = 0.0
+        norm = float(np.linalg.norm(direction))
+        if norm < 1e-6:
+            # The stop primitive won (everything else is near a collision): brake here, and
+            # when rolling turn on the spot towards the local goal so that, from rest, the
+            # next cycle's primitives fan out that way.
+            towards = goal_m - p
+            yaw_goal = math.atan2(towards[1], towards[0]) if mode is Mode.ROLLING else None
+            return MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw_goal)
+        u = direction / norm
+        to_goal = float(np.linalg.norm(goal_m - p))
+        options = self.local_planner.options
+        if mode is Mode.ROLLING:
+            # Two wheels on an axle turn best on the spot: past a heading error of 25° stop and
+            # turn (explicit yaw, the law's yaw-step case), else slow down as cos²(error).
+            heading = yaw_rad if yaw_rad is not None else math.atan2(u[1], u[0])
+            error = abs(d_s1(math.atan2(u[1], u[0]), heading))
+            if error > _TURN_ON_SPOT_RAD:
+                return MotionSetpoint(
+                    t_s, p, np.zeros(3), np.zeros(3), math.atan2(u[1], u[0]), None, False, mode
+                )
+            speed = options.rolling_speed_m_s * math.cos(error) ** 2
+            lookahead = min(speed / self.profile.controller.rolling.position.kp, to_goal)
+            p_d = p + lookahead * u
+            return MotionSetpoint(t_s, p_d, np.zeros(3), np.zeros(3), None, None, False, mode)
+        speed = options.flying_speed_m_s * min(1.0, to_goal / 0.5)
+        yaw = math.atan2(u[1], u[0]) if math.hypot(u[0], u[1]) > 0.3 else None
+        return MotionSetpoint(t_s, p, speed * u, np.zeros(3), yaw, None, False, mode)
+
+    def _localization_free(self, t_s: float, est: StateEstimate, mode: Mode) -> None:
+        """Velocity-only motion while the estimate is lost (paper, "Localization-free")."""
+        lost_for = t_s - (self._lost_since_s if self._lost_since_s is not None else t_s)
+        if mode is Mode.ROLLING or mode is Mode.LANDING:
+            self._setpoint = MotionSetpoint.velocity(t_s, np.zeros(3), Mode.ROLLING)
+            return
+        wanted = Mode.FLYING
+        if lost_for > self.options.localization_timeout_s and not self._fly_only:
+            wanted = Mode.ROLLING  # hold, then land
+        obstacles = self.local_planner.obstacles(self._cloud_level, None, np.zeros(3), Mode.FLYING)
+        lp = self.local_planner.select(
+            np.zeros(3),
+            est.v_world_m_s,
+            yaw_from_quat_xyzw(est.q_wb_xyzw),
+            Mode.FLYING,
+            np.zeros(3),
+            obstacles=obstacles,
+            localized=False,
+        )
+        self._setpoint = MotionSetpoint.velocity(t_s, lp.setpoint.v_world_m_s, wanted)
+
+    # --- the controller's set-point source --------------------------------------------------
+
+    def __call__(self, t_s: float, estimate: StateEstimate, mode: Mode) -> MotionSetpoint:
+        """Return the latest set-point (hold where the vehicle is before the first plan)."""
+        if self._setpoint is None:
+            start_mode = Mode.FLYING if self._fly_only else Mode.ROLLING
+            return MotionSetpoint.hold(
+                t_s, estimate.p_world_m, start_mode, yaw_rad=yaw_from_quat_xyzw(estimate.q_wb_xyzw)
+            )
+        sp = self._setpoint
+        return MotionSetpoint(
+            t_s,
+            sp.p_world_m,
+            sp.v_world_m_s,
+            sp.a_world_m_s2,
+            sp.yaw_rad,
+            sp.yaw_rate_rad_s,
+            sp.velocity_only,
+            sp.mode,
+        )
+
+
+# --- recording --------------------------------------------------------------------------------
+
+_PATH_SCHEMA = {
+    "title": "rollo.HybridPath.v1",
+    "type": "object",
+    "properties": {
+        "t_s": {"type": "number"},
+        "points_m": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
+        "modes": {"type": "array", "items": {"type": "string"}},
+        "estimated_energy_j": {"type": "number"},
+        "length_m": {"type": "number"},
+        "planning_time_s": {"type": "number"},
+    },
+    "required": ["t_s", "points_m", "modes"],
+}
+_LOCAL_SCHEMA = {
+    "title": "rollo.LocalPlan.v1",
+    "type": "object",
+    "properties": {
+        "t_s": {"type": "number"},
+        "mode": {"type": "string"},
+        "goal_m": {"type": "array", "items": {"type": "number"}},
+        "goal_mode": {"type": "string"},
+        "end_points_m": {"type": "array", "items": {"type": "array", "items": {"type": "number"}}},
+        "cost": {"type": "array", "items": {"type": "number"}},
+        "best": {"type": "integer"},
+    },
+    "required": ["t_s", "mode", "goal_m", "cost", "best"],
+}
+
+TOPIC_PATH = "/rollo/plan/global"
+TOPIC_LOCAL = "/rollo/plan/local"
+
+
+def _register_schemas(recorder: Recorder) -> None:
+    recorder.register_schema("rollo.HybridPath.v1", _PATH_SCHEMA)
+    recorder.register_schema("rollo.LocalPlan.v1", _LOCAL_SCHEMA)
+
+
+def _record_path(recorder: Recorder, t_s: float, path: HybridPath) -> None:
+    recorder.json(
+        TOPIC_PATH,
+        "rollo.HybridPath.v1",
+        t_s,
+        {
+            "t_s": t_s,
+            "points_m": [[float(x), float(y), float(z)] for x, y, z, _ in path.nodes],
+            "modes": [m.value for *_, m in path.nodes],
+            "estimated_energy_j": path.estimated_energy_j,
+            "length_m": path.length_m,
+            "planning_time_s": path.planning_time_s,
+        },
+    )
+
+
+def _record_local(
+    recorder: Recorder, t_s: float, lp: LocalPlan, goal_m: NDArray[np.float64], goal_mode: Mode
+) -> None:
+    cost = np.minimum(lp.cost, 1e6)
+    recorder.json(
+        TOPIC_LOCAL,
+        "rollo.LocalPlan.v1",
+        t_s,
+        {
+            "t_s": t_s,
+            "mode": lp.mode.value,
+            "goal_m": [float(v) for v in goal_m],
+            "goal_mode": goal_mode.value,
+            "end_points_m": np.round(lp.trajectories.p1, 3).tolist(),
+            "cost": np.round(cost, 2).tolist(),
+            "best": lp.best,
+        },
+    )
