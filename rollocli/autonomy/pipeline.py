@@ -62,8 +62,10 @@ class AutonomyOptions:
         global_rate_hz: A* replanning on the accumulated map (paper: 1–2 Hz).
         local_rate_hz: motion-primitive planning (paper: the point-cloud rate).
         nodes_ahead: the local goal is this many path nodes ahead (0.2 m apart: 1 m).
-        transition_distance_m: request a take-off/landing this close to where the plan changes
-            mode.
+        transition_distance_m: request a take-off this close to where the plan changes mode.
+        landing_distance_m: request a landing this close to the planned landing spot (tighter:
+            the mode manager lands where the vehicle is, and the spot was chosen clear of
+            obstacles).
         localization_timeout_s: flying without an estimate this long → land (paper: hold, then
             land; rolling simply stops).
     """
@@ -73,6 +75,7 @@ class AutonomyOptions:
     local_rate_hz: float = 10.0
     nodes_ahead: int = 5
     transition_distance_m: float = 0.25
+    landing_distance_m: float = 0.08
     localization_timeout_s: float = 3.0
 
 
@@ -307,10 +310,13 @@ class Autonomy:
         self.progress.local_goal_m = lg.point_m
         plan_mode = mode if mode in (Mode.ROLLING, Mode.FLYING) else self.progress.wanted_mode
         wanted = plan_mode
-        if (
-            lg.mode_change_ahead
-            and np.linalg.norm(lg.point_m[:2] - p[:2]) < (self.options.transition_distance_m)
-        ) or not lg.mode_change_ahead:
+        near = (
+            self.options.landing_distance_m
+            if lg.mode is Mode.ROLLING
+            else self.options.transition_distance_m
+        )
+        distance = float(np.linalg.norm(lg.point_m[:2] - p[:2]))
+        if not lg.mode_change_ahead or distance < near:
             wanted = lg.mode
         if self._fly_only:
             wanted = Mode.FLYING

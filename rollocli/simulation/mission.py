@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -172,9 +173,7 @@ def run_mission(
     dt = 1.0 / profile.rates.controller_hz
     per_mode = _stats(trace, session.trace.mode, dt)
     modes = session.trace.mode
-    takeoffs = sum(
-        1 for a, b in zip(modes, modes[1:], strict=False) if b == "taking_off" and a != b
-    )
+    takeoffs = sum(1 for a, b in itertools.pairwise(modes) if b == "taking_off" and a != b)
     return MissionResult(
         outcome=autonomy.outcome,
         time_s=session.scheduler.time_s,
