@@ -1,0 +1,261 @@
+"""A flight over the link: engage, pass set-points through the supervisor, land, disarm.
+
+:class:`FlightSession` is itself a :class:`~rollocli.vehicle.Vehicle`: hand it to the autonomy's
+``ControlLoop`` instead of the bare :class:`~rollocli.link.connection.Link` and every set-point
+goes through the :class:`~rollocli.link.supervisor.Supervisor`, which may replace it with a hold,
+drop it (link lost, pilot in control) or turn the flight into a landing.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+import time
+from collections.abc import Callable, Iterator
+from types import FrameType
+from typing import TYPE_CHECKING, Any
+
+from rollocli.errors import LinkError
+from rollocli.geometry.frames import quat_from_euler_xyzw, yaw_from_quat_xyzw
+from rollocli.link.errors import CommandRefusedError, PreflightRefusedError
+from rollocli.link.protocol import Autopilot, FlightMode
+from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
+from rollocli.vehicle import (
+    AttitudeTarget,
+    BatteryReading,
+    ImuReading,
+    PointCloud,
+    RangeReading,
+    StateEstimate,
+    Vehicle,
+    WheelReading,
+)
+
+if TYPE_CHECKING:
+    from rollocli.link.connection import Link
+    from rollocli.link.preflight import PreflightReport
+    from rollocli.recording import Recorder
+
+__all__ = ["PRESTREAM_S", "FlightSession"]
+
+#: Set-points streamed before asking PX4 for OFFBOARD: its docs ask for > 2 Hz before the switch
+#: and commander accepts the mode only after about a second of them.
+PRESTREAM_S = 1.0
+_STREAM_HZ = 50.0
+
+
+class FlightSession(Vehicle):
+    """The flight: a link, its supervisor and (optionally) a recorder.
+
+    Args:
+        link: the connected link (``dry_run`` taken from it).
+        supervisor: the failsafe state machine.
+        recorder: phase changes and failsafes go to ``/rollo/events`` (optional).
+        sleep: how to wait (tests pass a fake).
+    """
+
+    def __init__(
+        self,
+        link: Link,
+        supervisor: Supervisor,
+        recorder: Recorder | None = None,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.link = link
+        self.supervisor = supervisor
+        self.recorder = recorder
+        self.last_decision: Decision | None = None
+        self._sleep = sleep
+        self._lock = threading.Lock()
+        self._phase_logged: Phase | None = None
+
+    @property
+    def dry_run(self) -> bool:
+        """Shadow mode: nothing that moves or arms the vehicle is sent."""
+        return bool(self.link.dry_run)
+
+    @property
+    def active(self) -> bool:
+        """Whether the mission may go on (rollo commands and no failsafe has fired)."""
+        return self.supervisor.phase is Phase.ACTIVE
+
+    @property
+    def finished(self) -> bool:
+        """Whether the flight is over (done, killed, or a disarmed pilot take-over)."""
+        return self.supervisor.finished
+
+    # ------------------------------------------------------------------ engaging
+
+    def _idle_target(self) -> AttitudeTarget:
+        est = self.link.estimate()
+        yaw = 0.0 if est is None else yaw_from_quat_xyzw(est.q_wb_xyzw)
+        q = quat_from_euler_xyzw(0.0, 0.0, yaw)
+        return AttitudeTarget(
+            t_s=self.link.time_s(),
+            q_wb_xyzw=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+            throttle=0.0,
+        )
+
+    def _stream_idle(self) -> None:
+        self.link.send_attitude_target(self._idle_target())
+
+    def _stream_for(self, duration_s: float) -> None:
+        end = time.monotonic() + duration_s
+        while time.monotonic() < end:
+            self._stream_idle()
+            self._sleep(1.0 / _STREAM_HZ)
+
+    def engage(self, report: PreflightReport, *, confirm_timeout_s: float = 3.0) -> None:
+        """Enter OFFBOARD/GUIDED and arm, after a passed pre-flight report.
+
+        PX4: stream idle set-points (level, current heading, thrust 0) for :data:`PRESTREAM_S`,
+        then OFFBOARD, then arm, streaming throughout. ArduPilot: GUIDED, then arm. Both: wait
+        until HEARTBEAT shows the mode and the arming. A dry run arms nothing and goes ACTIVE.
+
+        Raises:
+            PreflightRefusedError: the report has a failed check.
+            CommandRefusedError: the autopilot refused the mode or the arming (COMMAND_ACK result).
+            LinkError: the autopilot never showed the mode and the arming.
+        """
+        if not report.ok:
+            raise PreflightRefusedError([(c.name, c.detail) for c in report.failed])
+        if self.dry_run:
+            self._event("supervisor", "dry run: no arming, set-points logged only")
+            self.supervisor.engaged(self.link.time_s())
+            return
+        px4 = self.link.autopilot is Autopilot.PX4
+        idle = self._stream_idle if px4 else None
+        if px4:
+            self._stream_for(PRESTREAM_S)
+        mode = self.link.autopilot.rollo_mode_name
+        result = self.link.set_mode(FlightMode.ROLLO, idle=idle)
+        if not result.accepted:
+            raise CommandRefusedError(f"{mode} mode", result.result_name)
+        self.link.arm(idle=idle)
+        deadline = time.monotonic() + confirm_timeout_s
+        while time.monotonic() < deadline:
+            status = self.link.status()
+            if status.armed and status.in_rollo_mode:
+                self._event("supervisor", f"armed in {mode}")
+                self.supervisor.engaged(self.link.time_s())
+                return
+            if px4:
+                self._stream_idle()
+            self._sleep(1.0 / _STREAM_HZ)
+        status = self.link.status()
+        msg = (
+            f"the autopilot accepted {mode} and arming but reports {status.mode_name}, "
+            f"{'armed' if status.armed else 'disarmed'}"
+        )
+        raise LinkError(msg)
+
+    # ------------------------------------------------------------------ the cycle
+
+    def cycle(self, wanted: AttitudeTarget | None) -> Decision:
+        """Run the supervisor once on the latest telemetry and carry out its decision."""
+        with self._lock:
+            link = self.link
+            t_s = link.time_s()
+            decision = self.supervisor.step(
+                t_s, link.status(), link.estimate(), link.battery(), wanted
+            )
+            self._execute(t_s, decision)
+            self.last_decision = decision
+            return decision
+
+    def _execute(self, t_s: float, d: Decision) -> None:
+        link = self.link
+        if d.failsafe is not None:
+            self._event("failsafe", f"{d.failsafe.value}: {d.phase.value}", t_s)
+        if d.phase is not self._phase_logged:
+            self._event("supervisor", f"phase {d.phase.value}", t_s)
+            self._phase_logged = d.phase
+        if d.action is Action.SEND_ATTITUDE and d.attitude is not None:
+            link.send_attitude_target(d.attitude)
+        elif d.action is Action.SEND_POSITION_HOLD and d.hold_p_world_m is not None:
+            link.send_position_target(t_s, d.hold_p_world_m, d.hold_yaw_rad)
+        elif d.action is Action.SET_LAND_MODE:
+            link.send_mode(FlightMode.LAND)
+        elif d.action is Action.DISARM:
+            link.disarm(wait=False)
+        elif d.action is Action.FORCE_DISARM:
+            for _ in range(3):  # UDP may drop one; a kill must get through
+                link.disarm(force=True, wait=False)
+
+    def _event(self, kind: str, text: str, t_s: float | None = None) -> None:
+        if self.recorder is not None and not self.recorder.closed:
+            self.recorder.event(self.link.time_s() if t_s is None else t_s, kind, text)
+
+    def finish(self) -> None:
+        """The mission is over: land and disarm (see :meth:`run_until_done`)."""
+        self.supervisor.finish()
+
+    def interrupt(self) -> None:
+        """Ctrl-C/SIGTERM: the first lands, the second force-disarms."""
+        self.supervisor.interrupt()
+
+    def run_until_done(self, timeout_s: float = 120.0, rate_hz: float = _STREAM_HZ) -> Phase:
+        """Cycle without set-points until the flight is over (landed and disarmed) or timeout."""
+        end = time.monotonic() + timeout_s
+        while not self.finished and time.monotonic() < end:
+            self.cycle(None)
+            self._sleep(1.0 / rate_hz)
+        return self.supervisor.phase
+
+    @contextlib.contextmanager
+    def signals(self) -> Iterator[None]:
+        """Within: SIGINT/SIGTERM call :meth:`interrupt` instead of raising (main thread only)."""
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum: int, frame: FrameType | None) -> None:
+            self.interrupt()
+
+        previous: dict[signal.Signals, Any] = {}
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, handler)
+        try:
+            yield
+        finally:
+            for sig, old in previous.items():
+                signal.signal(sig, old)
+
+    # ------------------------------------------------------------------ Vehicle
+
+    def time_s(self) -> float:
+        """The autopilot's time."""
+        return self.link.time_s()
+
+    def estimate(self) -> StateEstimate | None:
+        """The link's estimate."""
+        return self.link.estimate()
+
+    def imu(self) -> ImuReading | None:
+        """The link's IMU."""
+        return self.link.imu()
+
+    def height_down(self) -> RangeReading | None:
+        """The link's downward range."""
+        return self.link.height_down()
+
+    def height_up(self) -> RangeReading | None:
+        """The link's upward range."""
+        return self.link.height_up()
+
+    def wheels(self) -> WheelReading | None:
+        """No encoders over MAVLink."""
+        return self.link.wheels()
+
+    def point_cloud(self) -> PointCloud | None:
+        """The link's point cloud."""
+        return self.link.point_cloud()
+
+    def battery(self) -> BatteryReading | None:
+        """The link's battery."""
+        return self.link.battery()
+
+    def send_attitude_target(self, target: AttitudeTarget) -> None:
+        """Hand the controller's target to the supervisor (see :meth:`cycle`)."""
+        self.cycle(target)

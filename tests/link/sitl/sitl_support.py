@@ -1,0 +1,151 @@
+"""A plain pymavlink client against a MavlinkPlant on loopback, with bounded waits."""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+from rollocli.config import Profile, load_profile
+from rollocli.link.sitl import MavlinkPlant
+
+#: Simulated seconds per wall second in these tests (every timeout scales with it).
+SPEED = 4.0
+PROFILE: Profile = load_profile()
+
+MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_CMD_NAV_TAKEOFF = 22
+PX4_OFFBOARD = (6, 0)
+AP_GUIDED = 4
+AP_LAND = 9
+#: SET_ATTITUDE_TARGET type_mask: ignore the three body rates.
+IGNORE_RATES = 0b0000_0111
+
+
+def free_udp_port() -> int:
+    """Return a UDP port on 127.0.0.1 that is free now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class Client:
+    """A ground station / companion: listens where the SITL sends, speaks MAVLink 2."""
+
+    def __init__(self, port: int) -> None:
+        self.conn: Any = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{port}", source_system=255, source_component=190
+        )
+        self.mav: Any = mav2.MAVLink(self.conn, srcSystem=255, srcComponent=190)
+        self.conn.mav = self.mav
+        self.conn.WIRE_PROTOCOL_VERSION = "2.0"
+        self.conn.first_byte = False
+        self.lock = threading.Lock()
+        self.thrust = 0.0
+        self.q_wxyz = (1.0, 0.0, 0.0, 0.0)
+        self._streaming = threading.Event()
+        self._quit = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def close(self) -> None:
+        self.stop_stream()
+        self._quit.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        self.conn.close()
+
+    def send(self, build: Callable[[Any], Any]) -> None:
+        with self.lock:
+            self.mav.send(build(self.mav))
+
+    def recv(self, types: str | list[str] | None, timeout_s: float) -> Any:
+        """Return the next message of ``types`` within ``timeout_s`` wall seconds, or None."""
+        end = time.monotonic() + timeout_s
+        wanted = [types] if isinstance(types, str) else types
+        while time.monotonic() < end:
+            data = self.conn.recv()
+            if not data:
+                time.sleep(0.001)
+                continue
+            for msg in self.mav.parse_buffer(bytes(data)) or ():
+                if wanted is None or msg.get_type() in wanted:
+                    return msg
+        return None
+
+    def wait_for(self, types: str | list[str], cond: Callable[[Any], bool], timeout_s: float) -> Any:
+        """Return the first message of ``types`` for which ``cond`` holds, or None."""
+        end = time.monotonic() + timeout_s
+        while (left := end - time.monotonic()) > 0:
+            msg = self.recv(types, left)
+            if msg is not None and cond(msg):
+                return msg
+        return None
+
+    def command(self, command: int, *params: float, timeout_s: float = 2.0) -> int | None:
+        """Send COMMAND_LONG and return the ACK's result (None: no ACK)."""
+        p = [*params, *([0.0] * (7 - len(params)))]
+        self.send(lambda m: m.command_long_encode(1, 1, command, 0, *p))
+        ack = self.wait_for("COMMAND_ACK", lambda a: a.command == command, timeout_s)
+        return None if ack is None else int(ack.result)
+
+    def param_set(self, name: str, value: float, kind: int) -> Any:
+        """PARAM_SET and return the PARAM_VALUE echo."""
+        self.send(lambda m: m.param_set_encode(1, 1, name.encode(), value, kind))
+        return self.wait_for("PARAM_VALUE", lambda p: p.param_id == name, 2.0)
+
+    # --- a set-point stream at 50 Hz wall -----------------------------------------------
+    def start_stream(self, thrust: float) -> None:
+        self.thrust = thrust
+        self._streaming.set()
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._stream, daemon=True)
+            self._thread.start()
+
+    def stop_stream(self) -> None:
+        self._streaming.clear()
+
+    def _stream(self) -> None:
+        while not self._quit.is_set():
+            if self._streaming.is_set():
+                thrust, q = self.thrust, self.q_wxyz
+                self.send(
+                    lambda m: m.set_attitude_target_encode(
+                        0, 1, 1, IGNORE_RATES, list(q), 0.0, 0.0, 0.0, thrust
+                    )
+                )
+                self.send(lambda m: m.heartbeat_encode(18, 8, 0, 0, 4))
+            time.sleep(0.02)
+
+
+@contextlib.contextmanager
+def sitl_session(autopilot: str, **kwargs: Any) -> Iterator[tuple[MavlinkPlant, Client]]:
+    """A MavlinkPlant serving in the background and a client that has seen its heartbeat."""
+    port = free_udp_port()
+    client = Client(port)
+    kwargs.setdefault("speed", SPEED)
+    sitl = MavlinkPlant(PROFILE, url=f"udpout:127.0.0.1:{port}", autopilot=autopilot, **kwargs)
+    try:
+        sitl.start()
+        assert client.recv("HEARTBEAT", 3.0) is not None, "the SITL sent no heartbeat"
+        yield sitl, client
+    finally:
+        client.close()
+        sitl.close()
+
+
+def wait_until(cond: Callable[[], bool], timeout_s: float) -> bool:
+    """Poll ``cond`` every 10 ms for ``timeout_s`` wall seconds."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(0.01)
+    return cond()

@@ -1,0 +1,205 @@
+"""The supervisor's state machine, cycle by cycle, without any network."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from rollocli.geometry.frames import yaw_from_quat_xyzw
+from rollocli.link.protocol import Autopilot, LandedState
+from rollocli.link.status import LinkStatus
+from rollocli.link.supervisor import Action, Failsafe, Phase, Supervisor, SupervisorConfig
+from rollocli.vehicle import AttitudeTarget, BatteryReading, ControlProfile, StateEstimate
+
+DT = 0.02
+BOUNDS = ((0.0, 0.0, 0.0), (10.0, 5.0, 3.0))
+FLYING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.66, profile=ControlProfile.FLYING)
+ROLLING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.2, profile=ControlProfile.ROLLING)
+
+
+def status(**kw: object) -> LinkStatus:
+    base = LinkStatus(
+        t_s=0.0,
+        autopilot=Autopilot.PX4,
+        telemetry_age_s=0.01,
+        heartbeat_age_s=0.1,
+        armed=True,
+        custom_mode=6 << 16,
+        mode_name="OFFBOARD",
+        in_rollo_mode=True,
+        in_land_mode=False,
+        landed_state=LandedState.IN_AIR,
+    )
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+LAND_MODE = {"in_rollo_mode": False, "in_land_mode": True, "mode_name": "AUTO.LAND"}
+
+
+def est(p: tuple[float, float, float] = (1.0, 1.0, 1.0), *, valid: bool = True) -> StateEstimate:
+    return StateEstimate(
+        0.0, np.array(p), np.zeros(3), np.array([0.0, 0.0, math.sin(0.3), math.cos(0.3)]), np.zeros(3), valid
+    )
+
+
+BAT = BatteryReading(0.0, 24.0, 10.0, 0.8)
+
+
+def active(**cfg: object) -> Supervisor:
+    sup = Supervisor(SupervisorConfig(bounds_m=BOUNDS, reserve_soc=0.25, **cfg))  # type: ignore[arg-type]
+    sup.engaged(0.0)
+    assert sup.phase is Phase.ACTIVE
+    return sup
+
+
+def test_active_passes_the_wanted_target_through() -> None:
+    sup = active()
+    d = sup.step(0.0, status(), est(), BAT, FLYING)
+    assert (d.phase, d.action, d.attitude) == (Phase.ACTIVE, Action.SEND_ATTITUDE, FLYING)
+
+
+def test_idle_sends_nothing() -> None:
+    sup = Supervisor()
+    assert sup.step(0.0, status(), est(), BAT, FLYING).action is Action.NONE
+
+
+def test_telemetry_silent_stops_then_lands_and_never_resumes() -> None:
+    sup = active()
+    assert sup.step(0.0, status(telemetry_age_s=0.9), est(), BAT, FLYING).action is Action.SEND_ATTITUDE
+    d = sup.step(0.02, status(telemetry_age_s=1.01), est(), BAT, FLYING)
+    assert (d.phase, d.action, d.failsafe) == (Phase.LINK_LOST, Action.NONE, Failsafe.TELEMETRY_LOST)
+    for i in range(100):  # stays silent while the link is
+        d = sup.step(0.04 + i * DT, status(telemetry_age_s=2.0 + i * DT), est(), BAT, FLYING)
+        assert d.action is Action.NONE
+    d = sup.step(3.0, status(telemetry_age_s=0.01, in_rollo_mode=False), est(), BAT, FLYING)
+    assert (d.phase, d.action) == (Phase.LANDING, Action.SET_LAND_MODE)
+    for i in range(200):  # whatever the controller wants, no set-point is ever sent again
+        d = sup.step(3.02 + i * DT, status(**LAND_MODE), est(), BAT, FLYING)
+        assert d.action not in (Action.SEND_ATTITUDE, Action.SEND_POSITION_HOLD)
+    assert sup.reason is Failsafe.TELEMETRY_LOST
+
+
+def test_pilot_mode_change_stops_commanding_for_good() -> None:
+    sup = active()
+    d = sup.step(0.0, status(in_rollo_mode=False, mode_name="POSCTL"), est(), BAT, FLYING)
+    assert (d.phase, d.action, d.failsafe) == (Phase.PILOT, Action.NONE, Failsafe.PILOT_TAKEOVER)
+    # Even back in OFFBOARD, rollo does not re-engage.
+    for i in range(50):
+        assert sup.step(i * DT, status(), est(), BAT, FLYING).action is Action.NONE
+    assert sup.phase is Phase.PILOT
+    sup.step(2.0, status(armed=False), est(), BAT, None)
+    assert sup.phase is Phase.DONE
+
+
+def test_interrupt_lands_waits_for_ground_then_disarms() -> None:
+    sup = active(command_retry_s=0.5)
+    sup.interrupt()
+    d = sup.step(0.0, status(), est(), BAT, FLYING)
+    assert (d.phase, d.action, d.failsafe) == (Phase.LANDING, Action.SET_LAND_MODE, Failsafe.INTERRUPT)
+    # Not yet in LAND: the command is repeated every retry period, not every cycle.
+    actions = [sup.step(0.02 + i * DT, status(), est(), BAT, FLYING).action for i in range(50)]
+    assert actions.count(Action.SET_LAND_MODE) == 2
+    assert sup.step(1.1, status(**LAND_MODE), est(), BAT, None).action is Action.NONE
+    d = sup.step(1.2, status(**LAND_MODE, landed_state=LandedState.ON_GROUND), est(), BAT, None)
+    assert (d.phase, d.action) == (Phase.DISARMING, Action.DISARM)
+    d = sup.step(1.3, status(**LAND_MODE, landed_state=LandedState.ON_GROUND, armed=False), est(), BAT, None)
+    assert d.phase is Phase.DONE
+    assert sup.finished
+
+
+def test_second_interrupt_force_disarms_from_any_phase() -> None:
+    sup = active()
+    sup.interrupt()
+    sup.step(0.0, status(), est(), BAT, FLYING)
+    sup.interrupt()
+    d = sup.step(0.02, status(**LAND_MODE), est(), BAT, None)
+    assert (d.phase, d.action, d.failsafe) == (Phase.KILLED, Action.FORCE_DISARM, Failsafe.KILL)
+    assert sup.finished
+
+
+def test_landing_interrupted_by_a_pilot_hands_off() -> None:
+    sup = active()
+    sup.finish()
+    sup.step(0.0, status(), est(), BAT, FLYING)
+    sup.step(0.1, status(**LAND_MODE), est(), BAT, None)
+    d = sup.step(0.2, status(in_rollo_mode=False, mode_name="POSCTL"), est(), BAT, None)
+    assert (d.phase, d.action) == (Phase.PILOT, Action.NONE)
+
+
+def test_geofence_breach_holds_position_then_lands() -> None:
+    sup = active(hold_s=1.0)
+    d = sup.step(0.0, status(), est((10.6, 1.0, 1.0)), BAT, FLYING)  # 0.6 m past x max (margin 0.5)
+    assert (d.phase, d.action, d.failsafe) == (Phase.HOLDING, Action.SEND_POSITION_HOLD, Failsafe.GEOFENCE)
+    assert d.hold_p_world_m == (10.6, 1.0, 1.0)
+    assert d.hold_yaw_rad == pytest.approx(yaw_from_quat_xyzw(est().q_wb_xyzw))
+    for i in range(1, 49):
+        assert sup.step(i * DT, status(), est((10.6, 1.0, 1.0)), BAT, FLYING).action is Action.SEND_POSITION_HOLD
+    d = sup.step(1.0, status(), est(), BAT, FLYING)
+    assert (d.phase, d.action) == (Phase.LANDING, Action.SET_LAND_MODE)
+
+
+def test_inside_the_margin_is_not_a_breach() -> None:
+    sup = active()
+    assert sup.step(0.0, status(), est((10.4, -0.4, 3.4)), BAT, FLYING).phase is Phase.ACTIVE
+
+
+def test_battery_below_reserve_for_the_grace_time_holds() -> None:
+    sup = active(battery_grace_s=1.0)
+    low = BatteryReading(0.0, 21.0, 30.0, 0.2)
+    t = 0.0
+    while t < 1.0:  # a sag shorter than the grace time is flown through
+        assert sup.step(t, status(), est(), low, FLYING).phase is Phase.ACTIVE
+        t += DT
+    sup.step(t, status(), est(), BAT, FLYING)  # recovered: the timer restarts
+    t += DT
+    phases = []
+    for _ in range(60):
+        phases.append(sup.step(t, status(), est(), low, FLYING).phase)
+        t += DT
+    assert Phase.HOLDING in phases
+    assert sup.reason is Failsafe.BATTERY_LOW
+
+
+def test_localization_lost_while_flying_holds_level_at_hover() -> None:
+    sup = active(localization_grace_s=0.1, hover_throttle=0.66)
+    decisions = [sup.step(i * DT, status(), est(valid=False), BAT, FLYING) for i in range(10)]
+    hold = [d for d in decisions if d.phase is Phase.HOLDING]
+    assert hold
+    assert hold[0].failsafe is Failsafe.LOCALIZATION_LOST
+    assert hold[0].action is Action.SEND_ATTITUDE  # no position to hold
+    assert hold[0].attitude is not None
+    assert hold[0].attitude.throttle == 0.66
+    assert yaw_from_quat_xyzw(hold[0].attitude.q_wb_xyzw) == pytest.approx(0.6)  # heading kept
+
+
+def test_localization_lost_while_rolling_is_not_a_failsafe() -> None:
+    sup = active(localization_grace_s=0.1)
+    for i in range(50):
+        d = sup.step(i * DT, status(), est(valid=False), BAT, ROLLING)
+        assert (d.phase, d.action) == (Phase.ACTIVE, Action.SEND_ATTITUDE)
+
+
+def test_failsafe_while_rolling_lands_without_a_hover_hold() -> None:
+    sup = active()
+    d = sup.step(0.0, status(), est((-1.0, 1.0, 0.2)), BAT, ROLLING)
+    assert (d.phase, d.action, d.failsafe) == (Phase.LANDING, Action.SET_LAND_MODE, Failsafe.GEOFENCE)
+
+
+def test_pilot_change_during_hold() -> None:
+    sup = active()
+    sup.step(0.0, status(), est((11.0, 1.0, 1.0)), BAT, FLYING)
+    d = sup.step(0.02, status(in_rollo_mode=False), est(), BAT, FLYING)
+    assert d.phase is Phase.PILOT
+
+
+def test_dry_run_ignores_mode_and_arming() -> None:
+    sup = active(dry_run=True)
+    d = sup.step(0.0, status(in_rollo_mode=False, armed=False), est(), BAT, FLYING)
+    assert (d.phase, d.action) == (Phase.ACTIVE, Action.SEND_ATTITUDE)
+    sup.finish()
+    sup.step(0.02, status(in_rollo_mode=False, armed=False), est(), BAT, FLYING)
+    sup.step(0.04, status(in_rollo_mode=False, armed=False), est(), BAT, None)
+    assert sup.phase is Phase.DONE
