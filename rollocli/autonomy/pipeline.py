@@ -68,6 +68,7 @@ class AutonomyOptions:
             obstacles).
         localization_timeout_s: flying without an estimate this long → land (paper: hold, then
             land; rolling simply stops).
+        no_path_timeout_s: end the mission when A* finds no path for this long.
     """
 
     map_rate_hz: float = 10.0
@@ -76,6 +77,7 @@ class AutonomyOptions:
     nodes_ahead: int = 5
     transition_distance_m: float = 0.25
     landing_distance_m: float = 0.08
+    no_path_timeout_s: float = 10.0
     localization_timeout_s: float = 3.0
 
 
@@ -178,6 +180,7 @@ class Autonomy:
         self._setpoint: MotionSetpoint | None = None
         self._lost_since_s: float | None = None
         self._view: MapView | None = None
+        self._no_path_since_s: float | None = None
         self._fly_only = mission.mobility is Mobility.FLY_ONLY
         if recorder is not None:
             _register_schemas(recorder)
@@ -265,10 +268,16 @@ class Autonomy:
                 options=_planner_options(self.mission),
             )
         except NoPathError as error:
-            if self.progress.path is None:
+            # A moment without a path is normal (the estimate's cell reads blocked after a
+            # noisy scan); keep the old path, or hold, and give up only after a while.
+            if self._no_path_since_s is None:
+                self._no_path_since_s = t_s
+                self._event(t_s, f"no path yet: {error}")
+            if t_s - self._no_path_since_s >= self.options.no_path_timeout_s:
                 self.outcome = Outcome.NO_PATH
-                self._event(t_s, f"no path: {error}")
+                self._event(t_s, f"no path for {self.options.no_path_timeout_s:g} s: {error}")
             return
+        self._no_path_since_s = None
         self.progress.path = path
         self.progress.path_index = 0
         self.progress.replans += 1
@@ -298,6 +307,7 @@ class Autonomy:
             self._event(t_s, f"goal {self.progress.goal_index} reached")
             self.progress.goal_index += 1
             self.progress.path = None
+            self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)
             if self.goal_m is None:
                 self.outcome = Outcome.GOAL_REACHED
                 self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)

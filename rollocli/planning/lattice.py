@@ -50,8 +50,11 @@ class LatticeOptions:
 
     Attributes:
         stride: lattice spacing in map voxels (2 at 0.1 m: nodes 0.2 m apart).
-        flight_heights_m: world heights of the flight layers; None for 0.6, 0.8, … up to 1.4 m
-            (or the top of the map less the flying radius).
+        flight_heights_m: world heights of the flight layers; None for 0.6, 0.9, 1.2, 1.5 m
+            (up to the top of the map less the flying radius). 0.9 m is the layer that fits
+            the paper's course: over a 0.4 m obstacle and under the 1.5 m cover it keeps about
+            0.5 m each way, more than the 0.39 m flying radius even when the lidar maps the
+            obstacle a few centimetres taller and the cover lower.
         buffer_m: width beyond the vehicle radius in which the obstacle weight decays to 0.
         obstacle_weight: weight right at the vehicle radius (the edge costs up to 1 + this).
         unknown_weight: weight of a node in never-observed space: unknown space is traversable at
@@ -139,7 +142,7 @@ class Lattice:
         y = m.origin_m[1] + (cj + 0.5) * res
         top_z = m.origin_m[2] + nz * res
         if options.flight_heights_m is None:
-            heights = np.arange(0.6, min(1.4, top_z - envelope.flying_radius_m) + 1e-9, 0.2)
+            heights = np.arange(0.6, min(1.5, top_z - envelope.flying_radius_m) + 1e-9, 0.3)
         else:
             heights = np.asarray(options.flight_heights_m, dtype=float)
         layers = 1 + heights.shape[0]
@@ -149,7 +152,11 @@ class Lattice:
         # Ground layer.
         surface = sup.height_m[ii, jj]
         ground_z = surface + envelope.wheel_radius_m
-        k_ground = np.clip(np.floor((ground_z - m.origin_m[2]) / res).astype(np.intp), 0, nz - 1)
+        # The voxel holding each height; the epsilon keeps 0.9 m in the voxel [0.9, 1.0) rather
+        # than, through (0.9 + 0.1) / 0.1 = 9.999…, the one below it.
+        k_ground = np.clip(
+            np.floor((ground_z - m.origin_m[2]) / res + 1e-6).astype(np.intp), 0, nz - 1
+        )
         d_roll = sup.distance_m[ii, jj]
         w = np.empty((layers, na, nb))
         feasible = np.empty((layers, na, nb), dtype=bool)
@@ -157,7 +164,7 @@ class Lattice:
         w[0] = _weight(d_roll, envelope.rolling_radius_m, options)
         w[0] += np.where(m.observed[ii, jj, k_ground], 0.0, options.unknown_weight)
         # Flight layers.
-        k_layer = np.floor((heights - m.origin_m[2]) / res).astype(np.intp)
+        k_layer = np.floor((heights - m.origin_m[2]) / res + 1e-6).astype(np.intp)
         for n, k in enumerate(k_layer, start=1):
             if k < 1 or k >= nz:
                 feasible[n] = False
