@@ -754,6 +754,7 @@ class MavlinkPlant:
             except Exception:  # a corrupt packet must not kill the vehicle
                 continue
             for msg in msgs or ():
+                self._run_jobs()  # a job queued before a message was sent acts before it
                 self._handle(msg)
 
     def _for_us(self, msg: Any) -> bool:

@@ -80,7 +80,9 @@ class Client:
                     return msg
         return None
 
-    def wait_for(self, types: str | list[str], cond: Callable[[Any], bool], timeout_s: float) -> Any:
+    def wait_for(
+        self, types: str | list[str], cond: Callable[[Any], bool], timeout_s: float
+    ) -> Any:
         """Return the first message of ``types`` for which ``cond`` holds, or None."""
         end = time.monotonic() + timeout_s
         while (left := end - time.monotonic()) > 0:
@@ -115,12 +117,13 @@ class Client:
     def _stream(self) -> None:
         while not self._quit.is_set():
             if self._streaming.is_set():
-                thrust, q = self.thrust, self.q_wxyz
-                self.send(
-                    lambda m: m.set_attitude_target_encode(
-                        0, 1, 1, IGNORE_RATES, list(q), 0.0, 0.0, 0.0, thrust
+                thrust, q = self.thrust, list(self.q_wxyz)
+                with self.lock:
+                    self.mav.send(
+                        self.mav.set_attitude_target_encode(
+                            0, 1, 1, IGNORE_RATES, q, 0.0, 0.0, 0.0, thrust
+                        )
                     )
-                )
                 self.send(lambda m: m.heartbeat_encode(18, 8, 0, 0, 4))
             time.sleep(0.02)
 

@@ -1,0 +1,176 @@
+"""Flying the MAVLink plant: thrust semantics, land detectors, auto-disarm and failsafes.
+
+Times are the autopilot's (simulated) clock, read from the SITL's status; the plant runs at
+``SPEED`` × real time, so every bound below is a simulated-time bound from the autopilots'
+parameters.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from sitl_support import (
+    AP_GUIDED,
+    AP_LAND,
+    MAV_CMD_COMPONENT_ARM_DISARM,
+    MAV_CMD_DO_SET_MODE,
+    MAV_CMD_NAV_TAKEOFF,
+    PROFILE,
+    SPEED,
+    Client,
+    sitl_session,
+    wait_until,
+)
+
+from rollocli.link.sitl import MavlinkPlant
+
+HOVER = PROFILE.hover_throttle
+R = PROFILE.wheels.radius_m
+PX4_AUTO_LAND = (4 << 16) | (6 << 24)
+
+
+def _sim_wait(sitl: MavlinkPlant, duration_s: float) -> None:
+    """Wait ``duration_s`` of simulated time."""
+    t_end = sitl.status().t_s + duration_s
+    assert wait_until(lambda: sitl.status().t_s >= t_end, 3.0 * duration_s / SPEED + 2.0)
+
+
+def _external_and_armed(sitl: MavlinkPlant, client: Client, autopilot: str, thrust: float) -> None:
+    client.start_stream(thrust)
+    assert wait_until(lambda: sitl.status().setpoints >= 3, 2.0)
+    mode = (1, 6) if autopilot == "px4" else (1, AP_GUIDED)
+    assert client.command(MAV_CMD_DO_SET_MODE, *mode) == 0
+    assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+    assert wait_until(lambda: sitl.status().armed, 1.0)
+
+
+def _altitudes(sitl: MavlinkPlant, duration_s: float) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """Sample (t, z) of the truth every 10 ms of wall time for ``duration_s`` simulated seconds."""
+    samples = []
+    t_end = sitl.status().t_s + duration_s
+    while (status := sitl.status()).t_s < t_end:
+        samples.append((status.t_s, status.p_world_m[2]))
+        wait_until(lambda: False, 0.01)
+    return np.asarray(samples)
+
+
+def _acceleration_m_s2(samples: np.ndarray[Any, np.dtype[np.float64]]) -> float:
+    """Vertical acceleration of a least-squares parabola through (t, z)."""
+    t, z = samples[:, 0] - samples[0, 0], samples[:, 1]
+    return float(2.0 * np.polyfit(t, z, 2)[0])
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_level_attitude_at_hover_throttle_keeps_altitude(autopilot: str) -> None:
+    with sitl_session(autopilot) as (sitl, client):
+        if autopilot == "ardupilot":
+            assert client.param_set("GUID_OPTIONS", 8.0, 6).param_value == 8.0  # thrust = throttle
+        _external_and_armed(sitl, client, autopilot, 0.0)
+        # A little above hover: (0.05 / hover) g = 0.74 m/s² up until 0.3 m off the ground.
+        client.thrust = HOVER + 0.05
+        assert wait_until(lambda: sitl.status().p_world_m[2] > R + 0.3, 6.0 / SPEED + 1.0)
+        climbing = _altitudes(sitl, 0.5)
+        client.thrust = HOVER
+        _sim_wait(sitl, 0.3)
+        hovering = _altitudes(sitl, 2.0)
+        a_up = _acceleration_m_s2(climbing)
+        a_hover = _acceleration_m_s2(hovering)
+        assert a_up == pytest.approx(0.05 / HOVER * 9.80665, abs=0.25)
+        # At hover throttle the thrust is the weight: only drag (≈ 0.05 m/s² at 0.7 m/s) is left.
+        assert abs(a_hover) < 0.12, f"{a_hover:.3f} m/s² at hover throttle"
+        assert hovering[-1, 1] > hovering[0, 1]  # still climbing with the speed it had
+
+
+def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_8() -> None:
+    with sitl_session("ardupilot") as (sitl, client):
+        _external_and_armed(sitl, client, "ardupilot", 0.5)
+        _sim_wait(sitl, 1.0)
+        # 0.5 is "hold altitude": on the ground it is no take-off at all.
+        assert sitl.status().landed_state == "ON_GROUND"
+        client.thrust = 0.7  # (0.7 − 0.5)·2·WPNAV_SPEED_UP 2.5 m/s = 1.0 m/s up
+        _sim_wait(sitl, 2.0)
+        z0, t0 = sitl.status().p_world_m[2], sitl.status().t_s
+        _sim_wait(sitl, 1.0)
+        z1, t1 = sitl.status().p_world_m[2], sitl.status().t_s
+        assert (z1 - z0) / (t1 - t0) == pytest.approx(1.0, abs=0.2)
+        client.thrust = 0.5
+        _sim_wait(sitl, 1.5)
+        zs = _altitudes(sitl, 1.5)[:, 1]
+        assert np.ptp(zs) < 0.1, f"0.5 did not hold the altitude: moved {np.ptp(zs):.3f} m"
+    with sitl_session("ardupilot") as (sitl, client):
+        client.param_set("GUID_OPTIONS", 8.0, 6)
+        _external_and_armed(sitl, client, "ardupilot", 0.5)
+        # Throttle 0.5 < hover: it stays on its wheels, but any thrust > 0 clears the landed flag.
+        assert wait_until(lambda: sitl.status().landed_state == "IN_AIR", 1.5 / SPEED + 1.0)
+        _sim_wait(sitl, 1.0)
+        assert sitl.status().p_world_m[2] < R + 0.05
+        assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 0) == 4  # "flying": FAILED
+
+
+def test_px4_land_detector_declares_landed_and_disarms_at_low_thrust() -> None:
+    with sitl_session("px4") as (sitl, client):
+        _external_and_armed(sitl, client, "px4", 0.2)  # rolling thrust: 30 % of the weight
+        _sim_wait(sitl, 2.5)
+        # 0.2 ≤ MPC_THR_MIN + 0.3 (hover − MPC_THR_MIN) = 0.283: ground contact; but 0.2 >
+        # MPC_MANTHR_MIN + 0.01 = 0.09: never maybe-landed, so "taken off", armed, in the air.
+        assert sitl.status().armed
+        assert sitl.status().landed_state == "IN_AIR"
+        assert sitl.stack.px4_land_state.ground_contact
+        assert not sitl.stack.px4_land_state.maybe_landed
+        client.thrust = 0.0
+        t_cut = sitl.status().t_s
+        assert wait_until(lambda: sitl.status().landed_state == "ON_GROUND", 3.0 / SPEED + 1.0)
+        t_landed = sitl.status().t_s
+        assert wait_until(lambda: not sitl.status().armed, 4.0 / SPEED + 1.0)
+        t_disarmed = sitl.status().t_s
+        # Ground contact already held: two stages of LNDMC_TRIG_TIME / 3 remain (0.667 s, plus
+        # up to one set-point period and one status poll), then COM_DISARM_LAND 2 s.
+        assert 0.62 <= t_landed - t_cut <= 0.9
+        assert t_disarmed - t_landed == pytest.approx(2.0, abs=0.15)
+        ext = client.wait_for("EXTENDED_SYS_STATE", lambda e: e.landed_state == 1, 2.0)
+        assert ext is not None
+
+
+def test_px4_offboard_loss_lands_and_disarms() -> None:
+    with sitl_session("px4") as (sitl, client):
+        _external_and_armed(sitl, client, "px4", HOVER + 0.12)
+        _sim_wait(sitl, 1.0)
+        client.thrust = HOVER - 0.12
+        _sim_wait(sitl, 0.8)
+        assert sitl.status().p_world_m[2] > R + 0.4
+        client.stop_stream()
+        t_lost = sitl.status().t_s
+        assert wait_until(lambda: sitl.status().mode == "AUTO_LAND", 3.0), sitl.status().line()
+        t_land = sitl.status().t_s
+        hb = client.wait_for("HEARTBEAT", lambda h: h.custom_mode == PX4_AUTO_LAND, 2.0)
+        assert hb is not None
+        # COM_OF_LOSS_T = 1 s after the last set-point (one stream period, 80 ms, before the stop).
+        assert 0.85 <= t_land - t_lost <= 1.15
+        assert "offboard" in sitl.status().failsafe
+        assert wait_until(lambda: not sitl.status().armed, 12.0 / SPEED + 2.0), sitl.status().line()
+        assert sitl.status().p_world_m[2] < R + 0.03
+
+
+def test_ardupilot_land_mode_disarms_soon_after_touchdown() -> None:
+    with sitl_session("ardupilot") as (sitl, client):
+        assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_GUIDED) == 0
+        assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+        assert client.command(MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0.8) == 0
+        assert wait_until(lambda: sitl.status().p_world_m[2] > 0.7, 6.0 / SPEED + 1.0)
+        assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_LAND) == 0
+        assert wait_until(lambda: sitl.status().p_world_m[2] < R + 0.02, 6.0 / SPEED + 1.0)
+        t_touch = sitl.status().t_s
+        assert wait_until(lambda: not sitl.status().armed, 4.0 / SPEED + 1.0)
+        assert sitl.status().t_s - t_touch < 2.6  # "lands and disarms within about 2 s"
+
+
+def test_ardupilot_disarm_delay_disarms_a_vehicle_that_never_took_off() -> None:
+    with sitl_session("ardupilot") as (sitl, client):
+        assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_GUIDED) == 0
+        assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
+        assert wait_until(lambda: sitl.status().armed, 1.0)
+        t_armed = sitl.status().t_s
+        assert wait_until(lambda: not sitl.status().armed, 12.0 / SPEED + 1.0)
+        assert sitl.status().t_s - t_armed == pytest.approx(10.0, abs=0.2)  # DISARM_DELAY
