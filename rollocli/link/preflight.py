@@ -570,9 +570,9 @@ def _px4_checks(
                 Check(
                     "land detector",
                     Severity.OK if above else Severity.INFO,
-                    f"rolling throttle {roll_thr:.3f} is {'above' if above else 'below'} the "
-                    f"low-throttle ground contact ({low_03:.3f}, {low_06:.3f} with a hover "
-                    "estimate): rolling may be detected as landed",
+                    f"rolling throttle {roll_thr:.3f} {'>' if above else '<'} ground-contact "
+                    f"throttle {low_03:.3f} ({low_06:.3f} with a hover estimate): "
+                    f"{'not landed' if above else 'may read as landed'}",
                 )
             )
         land = _num(params, "COM_DISARM_LAND")

@@ -285,7 +285,10 @@ class Supervisor:
             return self._raise(t_s, Phase.PILOT, Failsafe.PILOT_TAKEOVER, Action.NONE)
         rolling = wanted is not None and wanted.profile is ControlProfile.ROLLING
         valid = estimate is not None and estimate.valid
-        lost_for = s.localization_lost.update(t_s, not valid and not rolling)
+        # A position gone stale because all telemetry stopped is the lost link's business, not
+        # localization's: count only while the rest of the telemetry is fresh.
+        fresh = status.telemetry_age_s < 0.5 * cfg.telemetry_timeout_s
+        lost_for = s.localization_lost.update(t_s, not valid and not rolling and fresh)
         if lost_for > cfg.localization_grace_s:
             return self._hold(t_s, Failsafe.LOCALIZATION_LOST, estimate, rolling)
         if valid and cfg.bounds_m is not None and estimate is not None:

@@ -12,6 +12,7 @@ flight dynamics.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import select
 import socket
@@ -66,6 +67,7 @@ class FakeConfig:
     heartbeat_hz: float = 10.0  # faster than the real 1 Hz keeps tests short
     stream_on_request: bool = True  # ArduPilot's default: only HEARTBEAT until asked
     extra_heartbeats: bool = False  # also a GCS (255/190) and a gimbal (1/154)
+    autopilot_heartbeat: bool = True  # False: only the extra heartbeats
     refuse_arm: int | None = None  # a MAV_RESULT to answer arming with
     answer_timesync: bool = True
     boot_offset_s: float = 100.0  # the fake "booted" this long before it started
@@ -115,6 +117,7 @@ class FakeAutopilot:
         self.gcs = mav2.MAVLink(self._out, srcSystem=255, srcComponent=190)
         self.gimbal = mav2.MAVLink(self._out, srcSystem=cfg.sysid, srcComponent=154)
         self.silent = threading.Event()
+        self.no_position = threading.Event()  # the EKF lost its position: no LOCAL_POSITION_NED
         self.lock = threading.Lock()
         self.received: list[Received] = []
         self.commands: list[Received] = []
@@ -274,9 +277,12 @@ class FakeAutopilot:
                     if mode == (PX4_LAND if px4 else APM_LAND):
                         self.landed_state = mav2.MAV_LANDED_STATE_LANDING
                         self.land_started_s = now
-        elif cmd == mav2.MAV_CMD_REQUEST_MESSAGE:
-            if int(msg.param1) == mav2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN and self.origin:
-                self.mav.gps_global_origin_send(*self.origin, 0)
+        elif (
+            cmd == mav2.MAV_CMD_REQUEST_MESSAGE
+            and int(msg.param1) == mav2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN
+            and self.origin
+        ):
+            self.mav.gps_global_origin_send(*self.origin, 0)
         if not self.silent.is_set():
             self.mav.command_ack_send(cmd, result)
 
@@ -298,16 +304,17 @@ class FakeAutopilot:
             if self.armed:
                 base |= mav2.MAV_MODE_FLAG_SAFETY_ARMED
             mode = self.custom_mode
-        if cfg.extra_heartbeats:
+        if cfg.extra_heartbeats or not cfg.autopilot_heartbeat:
             self.gcs.heartbeat_send(mav2.MAV_TYPE_GCS, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 4)
             self.gimbal.heartbeat_send(mav2.MAV_TYPE_GIMBAL, mav2.MAV_AUTOPILOT_INVALID, 0, 0, 4)
-        self.mav.heartbeat_send(mav2.MAV_TYPE_QUADROTOR, autopilot, base, mode, 4)
+        if cfg.autopilot_heartbeat:
+            self.mav.heartbeat_send(mav2.MAV_TYPE_QUADROTOR, autopilot, base, mode, 4)
 
     def _stream(self, *, slow: bool) -> None:
         cfg = self.cfg
         t_ms = self.boot_ms()
         x, y, z = cfg.position_ned_m
-        if self._wanted(mav2.MAVLINK_MSG_ID_LOCAL_POSITION_NED):
+        if self._wanted(mav2.MAVLINK_MSG_ID_LOCAL_POSITION_NED) and not self.no_position.is_set():
             self.mav.local_position_ned_send(t_ms, x, y, z, 0.0, 0.0, 0.0)
             with self.lock:
                 self.telemetry_sent.append((time.monotonic(), t_ms))
@@ -325,8 +332,19 @@ class FakeAutopilot:
         if self._wanted(mav2.MAVLINK_MSG_ID_SYS_STATUS):
             volts = sum(cfg.battery_cells_mv)
             self.mav.sys_status_send(
-                0, 0, 0, 500, volts, cfg.battery_current_ca, cfg.battery_remaining_pct,
-                0, 0, 0, 0, 0, 0,
+                0,
+                0,
+                0,
+                500,
+                volts,
+                cfg.battery_current_ca,
+                cfg.battery_remaining_pct,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
             )
         if self._wanted(mav2.MAVLINK_MSG_ID_BATTERY_STATUS):
             cells = list(cfg.battery_cells_mv) + [65535] * (10 - len(cfg.battery_cells_mv))
@@ -356,10 +374,8 @@ class _Writer:
         peer = self.fake.peer
         if peer is None or self.fake.silent.is_set():
             return
-        try:
+        with contextlib.suppress(OSError):
             self.fake.sock.sendto(bytes(buf), peer)
-        except OSError:
-            pass
 
 
 def free_udp_port() -> int:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from rollocli.geometry.frames import quat_from_euler_xyzw, rotation_matrix_xyzw, quat_wxyz_to_xyzw
+from rollocli.geometry.frames import quat_from_euler_xyzw, quat_wxyz_to_xyzw, rotation_matrix_xyzw
 from rollocli.link.convert import (
     attitude_fields,
     battery_from_battery_status,
@@ -34,7 +34,9 @@ def test_facing_north_pitched_nose_down_arrives_as_ned_frd(autopilot: Autopilot)
     # ENU yaw +90° faces north; rollo's positive pitch tips the nose down.
     fields = attitude_fields(_target(0.0, theta, math.pi / 2, throttle=0.37), autopilot)
     # In NED/FRD: heading 0 (north), nose down = negative pitch: rotation -θ about y.
-    assert_allclose(fields.q_wxyz, (math.cos(theta / 2), 0.0, -math.sin(theta / 2), 0.0), atol=1e-12)
+    assert_allclose(
+        fields.q_wxyz, (math.cos(theta / 2), 0.0, -math.sin(theta / 2), 0.0), atol=1e-12
+    )
     # Independent check: the FRD nose axis points north and down (NED z positive).
     nose_ned = rotation_matrix_xyzw(quat_wxyz_to_xyzw(fields.q_wxyz))[:, 0]
     assert_allclose(nose_ned, (math.cos(theta), 0.0, math.sin(theta)), atol=1e-12)
@@ -44,7 +46,9 @@ def test_facing_north_pitched_nose_down_arrives_as_ned_frd(autopilot: Autopilot)
 
 def test_facing_east_level_is_ned_yaw_90() -> None:
     fields = attitude_fields(_target(0.0, 0.0, 0.0, throttle=0.5), Autopilot.PX4)
-    assert_allclose(fields.q_wxyz, (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)), atol=1e-12)
+    assert_allclose(
+        fields.q_wxyz, (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4)), atol=1e-12
+    )
 
 
 def test_throttle_is_clipped_not_scaled() -> None:
@@ -75,7 +79,12 @@ def test_estimate_from_ned_round_trip() -> None:
     assert_allclose(est.w_body_rad_s, (0.1, -0.2, -0.3))
     # Body-frame velocity (ODOMETRY child BODY_FRD): 1 m/s forward while facing north.
     est_b = estimate_from_ned(
-        0.0, (0, 0, 0), (1.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0, 0, 0), valid=True,
+        0.0,
+        (0, 0, 0),
+        (1.0, 0.0, 0.0),
+        (1.0, 0.0, 0.0, 0.0),
+        (0, 0, 0),
+        valid=True,
         velocity_in_body=True,
     )
     assert_allclose(est_b.v_world_m_s, (0.0, 1.0, 0.0), atol=1e-12)
@@ -118,4 +127,6 @@ def test_obstacle_ring_points_in_flu() -> None:
     north[0] = 100
     pts_n = ring_from_obstacle_distance(north, 5.0, 0.0, 20, 1000, 0, yaw_ned_rad=math.pi / 2)
     assert_allclose(pts_n, [[0.0, 1.0, 0.0]], atol=1e-12)
-    assert np.asarray(ring_from_obstacle_distance([Mav.UINT16_MAX] * 72, 5, 0, 20, 1000, 12)).shape == (0, 3)
+    assert np.asarray(
+        ring_from_obstacle_distance([Mav.UINT16_MAX] * 72, 5, 0, 20, 1000, 12)
+    ).shape == (0, 3)

@@ -29,8 +29,8 @@ def test_every_constant_matches_pymavlink() -> None:
             assert getattr(mav2, "MAVLINK_MSG_ID_" + name[4:]) == value, name
         elif name.startswith("MAV_"):
             assert getattr(mav2, name) == value, name
-    assert mav2.MAV_LANDED_STATE_ON_GROUND == LandedState.ON_GROUND.value
-    assert mav2.MAV_LANDED_STATE_IN_AIR == LandedState.IN_AIR.value
+    assert LandedState.ON_GROUND.value == mav2.MAV_LANDED_STATE_ON_GROUND
+    assert LandedState.IN_AIR.value == mav2.MAV_LANDED_STATE_IN_AIR
 
 
 def test_type_masks_are_the_named_bits() -> None:
@@ -40,7 +40,13 @@ def test_type_masks_are_the_named_bits() -> None:
         | mav2.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE
     )
     ignored = (
-        "VX", "VY", "VZ", "AX", "AY", "AZ", "YAW_RATE",
+        "VX",
+        "VY",
+        "VZ",
+        "AX",
+        "AY",
+        "AZ",
+        "YAW_RATE",
     )
     want = 0
     for axis in ignored:

@@ -41,7 +41,12 @@ LAND_MODE = {"in_rollo_mode": False, "in_land_mode": True, "mode_name": "AUTO.LA
 
 def est(p: tuple[float, float, float] = (1.0, 1.0, 1.0), *, valid: bool = True) -> StateEstimate:
     return StateEstimate(
-        0.0, np.array(p), np.zeros(3), np.array([0.0, 0.0, math.sin(0.3), math.cos(0.3)]), np.zeros(3), valid
+        0.0,
+        np.array(p),
+        np.zeros(3),
+        np.array([0.0, 0.0, math.sin(0.3), math.cos(0.3)]),
+        np.zeros(3),
+        valid,
     )
 
 
@@ -68,9 +73,16 @@ def test_idle_sends_nothing() -> None:
 
 def test_telemetry_silent_stops_then_lands_and_never_resumes() -> None:
     sup = active()
-    assert sup.step(0.0, status(telemetry_age_s=0.9), est(), BAT, FLYING).action is Action.SEND_ATTITUDE
+    assert (
+        sup.step(0.0, status(telemetry_age_s=0.9), est(), BAT, FLYING).action
+        is Action.SEND_ATTITUDE
+    )
     d = sup.step(0.02, status(telemetry_age_s=1.01), est(), BAT, FLYING)
-    assert (d.phase, d.action, d.failsafe) == (Phase.LINK_LOST, Action.NONE, Failsafe.TELEMETRY_LOST)
+    assert (d.phase, d.action, d.failsafe) == (
+        Phase.LINK_LOST,
+        Action.NONE,
+        Failsafe.TELEMETRY_LOST,
+    )
     for i in range(100):  # stays silent while the link is
         d = sup.step(0.04 + i * DT, status(telemetry_age_s=2.0 + i * DT), est(), BAT, FLYING)
         assert d.action is Action.NONE
@@ -98,14 +110,20 @@ def test_interrupt_lands_waits_for_ground_then_disarms() -> None:
     sup = active(command_retry_s=0.5)
     sup.interrupt()
     d = sup.step(0.0, status(), est(), BAT, FLYING)
-    assert (d.phase, d.action, d.failsafe) == (Phase.LANDING, Action.SET_LAND_MODE, Failsafe.INTERRUPT)
+    assert (d.phase, d.action, d.failsafe) == (
+        Phase.LANDING,
+        Action.SET_LAND_MODE,
+        Failsafe.INTERRUPT,
+    )
     # Not yet in LAND: the command is repeated every retry period, not every cycle.
     actions = [sup.step(0.02 + i * DT, status(), est(), BAT, FLYING).action for i in range(50)]
     assert actions.count(Action.SET_LAND_MODE) == 2
     assert sup.step(1.1, status(**LAND_MODE), est(), BAT, None).action is Action.NONE
     d = sup.step(1.2, status(**LAND_MODE, landed_state=LandedState.ON_GROUND), est(), BAT, None)
     assert (d.phase, d.action) == (Phase.DISARMING, Action.DISARM)
-    d = sup.step(1.3, status(**LAND_MODE, landed_state=LandedState.ON_GROUND, armed=False), est(), BAT, None)
+    d = sup.step(
+        1.3, status(**LAND_MODE, landed_state=LandedState.ON_GROUND, armed=False), est(), BAT, None
+    )
     assert d.phase is Phase.DONE
     assert sup.finished
 
@@ -132,11 +150,18 @@ def test_landing_interrupted_by_a_pilot_hands_off() -> None:
 def test_geofence_breach_holds_position_then_lands() -> None:
     sup = active(hold_s=1.0)
     d = sup.step(0.0, status(), est((10.6, 1.0, 1.0)), BAT, FLYING)  # 0.6 m past x max (margin 0.5)
-    assert (d.phase, d.action, d.failsafe) == (Phase.HOLDING, Action.SEND_POSITION_HOLD, Failsafe.GEOFENCE)
+    assert (d.phase, d.action, d.failsafe) == (
+        Phase.HOLDING,
+        Action.SEND_POSITION_HOLD,
+        Failsafe.GEOFENCE,
+    )
     assert d.hold_p_world_m == (10.6, 1.0, 1.0)
     assert d.hold_yaw_rad == pytest.approx(yaw_from_quat_xyzw(est().q_wb_xyzw))
     for i in range(1, 49):
-        assert sup.step(i * DT, status(), est((10.6, 1.0, 1.0)), BAT, FLYING).action is Action.SEND_POSITION_HOLD
+        assert (
+            sup.step(i * DT, status(), est((10.6, 1.0, 1.0)), BAT, FLYING).action
+            is Action.SEND_POSITION_HOLD
+        )
     d = sup.step(1.0, status(), est(), BAT, FLYING)
     assert (d.phase, d.action) == (Phase.LANDING, Action.SET_LAND_MODE)
 
@@ -185,7 +210,11 @@ def test_localization_lost_while_rolling_is_not_a_failsafe() -> None:
 def test_failsafe_while_rolling_lands_without_a_hover_hold() -> None:
     sup = active()
     d = sup.step(0.0, status(), est((-1.0, 1.0, 0.2)), BAT, ROLLING)
-    assert (d.phase, d.action, d.failsafe) == (Phase.LANDING, Action.SET_LAND_MODE, Failsafe.GEOFENCE)
+    assert (d.phase, d.action, d.failsafe) == (
+        Phase.LANDING,
+        Action.SET_LAND_MODE,
+        Failsafe.GEOFENCE,
+    )
 
 
 def test_pilot_change_during_hold() -> None:
@@ -203,3 +232,11 @@ def test_dry_run_ignores_mode_and_arming() -> None:
     sup.step(0.02, status(in_rollo_mode=False, armed=False), est(), BAT, FLYING)
     sup.step(0.04, status(in_rollo_mode=False, armed=False), est(), BAT, None)
     assert sup.phase is Phase.DONE
+
+
+def test_a_stale_position_during_silence_is_the_link_not_localization() -> None:
+    sup = active(localization_grace_s=0.1)
+    for i in range(60):  # 1.2 s of silence: the position goes stale too
+        d = sup.step(i * DT, status(telemetry_age_s=i * DT), est(valid=i * DT < 0.5), BAT, FLYING)
+    assert d.phase is Phase.LINK_LOST
+    assert sup.reason is Failsafe.TELEMETRY_LOST

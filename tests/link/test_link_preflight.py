@@ -1,0 +1,164 @@
+"""Pre-flight judgement of a snapshot: failsafes refuse arming, the rest warns."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from rollocli.config import load_profile
+from rollocli.link.preflight import (
+    PARAM_ADVICE,
+    PreflightInputs,
+    Severity,
+    advice_markdown,
+    params_to_read,
+    rolling_throttle,
+    run_preflight,
+)
+from rollocli.link.protocol import Autopilot
+from rollocli.vehicle import BatteryReading, StateEstimate
+
+PROFILE = load_profile("rollocopter")
+GOOD_PX4 = {
+    "COM_OBL_RC_ACT": 4,
+    "COM_OF_LOSS_T": 0.5,
+    "MPC_THR_HOVER": 0.66,
+    "MPC_THR_MIN": 0.08,
+    "COM_DISARM_LAND": -1.0,
+    "COM_DISARM_PRFLT": -1.0,
+    "EKF2_EV_CTRL": 9,
+}
+GOOD_APM = {
+    "GUID_OPTIONS": 8,
+    "GUID_TIMEOUT": 1.0,
+    "FS_GCS_ENABLE": 5,
+    "SYSID_MYGCS": 245,
+    "MOT_THST_HOVER": 0.66,
+    "DISARM_DELAY": 10,
+    "EK3_SRC1_POSXY": 6,
+    "EK3_SRC1_YAW": 6,
+}
+
+
+def inputs(autopilot: Autopilot = Autopilot.PX4, **kw: object) -> PreflightInputs:
+    base = PreflightInputs(
+        url="udpin:127.0.0.1:14540",
+        autopilot=autopilot,
+        target=(1, 1),
+        heartbeat_age_s=0.2,
+        mode_name="POSCTL",
+        armed=False,
+        clock_synced=True,
+        estimate=StateEstimate(
+            1.0, np.array([0.5, 0.5, 0.2]), np.zeros(3), np.array([0, 0, 0, 1.0]), np.zeros(3)
+        ),
+        battery=BatteryReading(1.0, 24.0, 1.0, 0.8),
+        params=GOOD_PX4 if autopilot is Autopilot.PX4 else GOOD_APM,
+    )
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+def by_name(report: object, name: str) -> Severity:
+    return {c.name: c.severity for c in report.checks}[name]  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("autopilot", list(Autopilot))
+def test_a_well_set_vehicle_passes(autopilot: Autopilot) -> None:
+    report = run_preflight(
+        inputs(autopilot),
+        PROFILE,
+        start_xy_m=(0.5, 0.7),
+        bounds_m=((0, 0, 0), (10, 5, 3)),
+        external_pose=True,
+    )
+    assert report.ok, report.text()
+    assert by_name(report, "start") is Severity.OK
+
+
+@pytest.mark.parametrize(
+    ("autopilot", "name", "value"),
+    [
+        (Autopilot.PX4, "COM_OBL_RC_ACT", 0),  # Position mode: needs a pilot
+        (Autopilot.PX4, "COM_OBL_RC_ACT", -1),  # disabled
+        (Autopilot.PX4, "COM_OBL_RC_ACT", None),  # unreadable
+        (Autopilot.PX4, "COM_OF_LOSS_T", 5.0),
+        (Autopilot.ARDUPILOT, "GUID_TIMEOUT", 0.0),
+        (Autopilot.ARDUPILOT, "FS_GCS_ENABLE", 0),
+        (Autopilot.ARDUPILOT, "GUID_OPTIONS", 0),  # thrust would be a climb rate
+    ],
+)
+def test_a_mis_set_failsafe_refuses_arming(autopilot: Autopilot, name: str, value: object) -> None:
+    params = dict(GOOD_PX4 if autopilot is Autopilot.PX4 else GOOD_APM)
+    params[name] = value  # type: ignore[assignment]
+    report = run_preflight(inputs(autopilot, params=params), PROFILE)
+    assert not report.ok
+    assert [c.name for c in report.failed] == [name]
+    assert "REFUSED" in report.text()
+
+
+def test_land_detector_settings_warn_but_do_not_refuse() -> None:
+    params = {**GOOD_PX4, "COM_DISARM_LAND": 2.0, "COM_DISARM_PRFLT": 10.0, "MPC_THR_HOVER": 0.5}
+    report = run_preflight(inputs(params=params), PROFILE)
+    assert report.ok
+    assert by_name(report, "COM_DISARM_LAND") is Severity.WARN
+    assert by_name(report, "COM_DISARM_PRFLT") is Severity.WARN
+    assert by_name(report, "MPC_THR_HOVER") is Severity.WARN
+    # The rollocopter's 12.6 N of 62.5 N rolls at 0.2016 throttle: below PX4's low-throttle band
+    # 0.08 + 0.3·(0.5 − 0.08) = 0.206, so the land detector may call it landed (info).
+    assert rolling_throttle(PROFILE) == pytest.approx(12.6 / 62.5)
+    text = report.text()
+    assert "0.206" in text
+    assert by_name(report, "land detector") is Severity.INFO
+
+
+def test_battery_start_and_geofence_refuse() -> None:
+    low = inputs(battery=BatteryReading(1.0, 21.0, None, 0.2))
+    assert [c.name for c in run_preflight(low, PROFILE).failed] == ["battery"]
+    far = run_preflight(inputs(), PROFILE, start_xy_m=(3.0, 0.5), start_tolerance_m=0.5)
+    assert [c.name for c in far.failed] == ["start"]
+    out = run_preflight(inputs(), PROFILE, bounds_m=((1, 1, 0), (10, 5, 3)))
+    assert [c.name for c in out.failed] == ["geofence"]
+    lost = run_preflight(inputs(estimate=None, battery=None), PROFILE)
+    assert {c.name for c in lost.failed} == {"local position", "battery"}
+    unknown = run_preflight(inputs(battery=BatteryReading(1.0, 16.2, None, None)), PROFILE)
+    assert unknown.ok
+    assert by_name(unknown, "battery") is Severity.WARN
+
+
+def test_report_json_and_one_screen_text() -> None:
+    report = run_preflight(
+        inputs(), PROFILE, start_xy_m=(0.5, 0.5), bounds_m=((0, 0, 0), (10, 5, 3))
+    )
+    data = json.loads(report.to_json())
+    assert data["ok"] is True
+    assert data["autopilot"] == "px4"
+    assert [c["name"] for c in data["checks"]] == [c.name for c in report.checks]
+    assert {c["severity"] for c in data["checks"]} <= {"ok", "info", "warn", "fail"}
+    lines = report.text().splitlines()
+    assert len(lines) <= 24  # one screen
+    assert all(len(line) <= 160 for line in lines)
+
+
+def test_ardupilot_gcs_sysid_mismatch_warns() -> None:
+    params = {**GOOD_APM, "SYSID_MYGCS": 255}
+    report = run_preflight(inputs(Autopilot.ARDUPILOT, params=params), PROFILE)
+    assert report.ok
+    assert by_name(report, "SYSID_MYGCS") is Severity.WARN
+
+
+def test_advice_is_data_for_the_readme() -> None:
+    table = advice_markdown()
+    for a in PARAM_ADVICE:
+        assert f"`{a.name}`" in table
+        assert a.name in params_to_read(a.autopilot)
+    required = {a.name for a in PARAM_ADVICE if a.required}
+    assert {
+        "COM_OBL_RC_ACT",
+        "COM_OF_LOSS_T",
+        "GUID_TIMEOUT",
+        "FS_GCS_ENABLE",
+        "GUID_OPTIONS",
+    } <= required
