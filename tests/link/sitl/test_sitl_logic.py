@@ -1,0 +1,286 @@
+"""The emulated flight stack without sockets or physics: modes, parameters, land detectors."""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+import pytest
+
+from rollocli.config import load_profile
+from rollocli.geometry.frames import quat_from_euler_xyzw
+from rollocli.link.sitl import (
+    AttitudeCommand,
+    AutopilotKind,
+    CommandResult,
+    FlightStack,
+    default_params,
+    find_mode,
+    mode_by_name,
+)
+from rollocli.link.sitl.landing import (
+    ArduCopterLandDetector,
+    Hysteresis,
+    LandInputs,
+    Px4LandDetector,
+)
+from rollocli.link.sitl.modes import modes_of
+from rollocli.vehicle import (
+    AttitudeTarget,
+    BatteryReading,
+    ImuReading,
+    PointCloud,
+    RangeReading,
+    StateEstimate,
+    Vehicle,
+    WheelReading,
+)
+
+PROFILE = load_profile()
+PX4, AP = AutopilotKind.PX4, AutopilotKind.ARDUPILOT
+DT = 1.0 / PROFILE.rates.physics_hz
+
+
+class StillVehicle(Vehicle):
+    """A vehicle at rest on its wheels that records what it is sent."""
+
+    def __init__(self) -> None:
+        self.z_m = PROFILE.wheels.radius_m
+        self.sent: list[AttitudeTarget | None] = []
+
+    def time_s(self) -> float:
+        return 0.0
+
+    def estimate(self) -> StateEstimate:
+        return StateEstimate(
+            0.0, np.array([0.0, 0.0, self.z_m]), np.zeros(3), np.array([0, 0, 0, 1.0]), np.zeros(3)
+        )
+
+    def imu(self) -> ImuReading | None:
+        return None
+
+    def height_down(self) -> RangeReading | None:
+        return None
+
+    def height_up(self) -> RangeReading | None:
+        return None
+
+    def wheels(self) -> WheelReading | None:
+        return None
+
+    def point_cloud(self) -> PointCloud | None:
+        return None
+
+    def battery(self) -> BatteryReading | None:
+        return None
+
+    def send_attitude_target(self, target: AttitudeTarget) -> None:
+        self.sent.append(target)
+
+
+def _stack(kind: AutopilotKind) -> tuple[FlightStack, StillVehicle]:
+    vehicle = StillVehicle()
+    stack = FlightStack(
+        kind, PROFILE, vehicle, default_params(kind, PROFILE), in_contact=lambda: True
+    )
+    return stack, vehicle
+
+
+def _run(stack: FlightStack, t0: float, duration_s: float) -> float:
+    t = t0
+    for _ in range(round(duration_s / DT)):
+        stack.update(t)
+        t += DT
+    return t
+
+
+TILTED = tuple(float(c) for c in quat_from_euler_xyzw(0.0, 0.2, 0.0))
+
+
+# --- modes and parameters -------------------------------------------------------------------
+def test_px4_custom_modes_pack_main_and_sub_mode() -> None:
+    assert mode_by_name(PX4, "OFFBOARD").custom_mode == 6 << 16 == 393_216
+    assert mode_by_name(PX4, "AUTO_LOITER").custom_mode == (4 << 16) | (3 << 24) == 50_593_792
+    assert mode_by_name(PX4, "AUTO_LAND").custom_mode == (4 << 16) | (6 << 24) == 100_925_440
+    assert mode_by_name(PX4, "POSCTL").custom_mode == 3 << 16
+    assert find_mode(PX4, 4 << 16).name == "AUTO_LOITER"  # AUTO without a sub mode
+    assert find_mode(PX4, 99 << 16) is None
+
+
+def test_ardupilot_modes_are_copter_mode_numbers() -> None:
+    numbers = {s.name: s.custom_mode for s in modes_of(AP)}
+    assert (numbers["STABILIZE"], numbers["GUIDED"], numbers["LOITER"], numbers["LAND"]) == (
+        0,
+        4,
+        5,
+        9,
+    )
+    for kind in (PX4, AP):
+        for spec in modes_of(kind):
+            assert find_mode(kind, spec.custom_mode) == spec
+
+
+def test_px4_integer_parameters_are_bytewise_ardupilot_cast() -> None:
+    px4 = default_params(PX4, PROFILE)
+    param = px4.set("COM_OBL_RC_ACT", 4.4)
+    assert param is not None
+    assert param.value == 4.0  # integers are rounded
+    wire = px4.encode(param)
+    assert struct.unpack("<i", struct.pack("<f", wire))[0] == 4
+    assert px4.decode(param, wire, 6) == 4.0
+    assert px4["MPC_THR_HOVER"] == pytest.approx(PROFILE.hover_throttle, abs=1e-4)
+    ap = default_params(AP, PROFILE)
+    guid = ap.set("GUID_OPTIONS", 8)
+    assert guid is not None
+    assert ap.encode(guid) == 8.0
+    assert ap.decode(guid, 8.0, 6) == 8.0
+    assert ap.set("NO_SUCH_PARAM", 1.0) is None
+    assert ap.set("GUID_TIMEOUT", math.nan) is None
+    assert (ap["GUID_TIMEOUT"], ap["DISARM_DELAY"], ap["FS_GCS_ENABLE"]) == (3.0, 10.0, 0.0)
+
+
+# --- land detectors -------------------------------------------------------------------------
+def test_hysteresis_turns_true_late_and_false_at_once() -> None:
+    h = Hysteresis(False, 0.5)
+    assert not h.update(True, 0.0)
+    assert not h.update(True, 0.49)
+    assert h.update(True, 0.5)
+    assert not h.update(False, 0.51)
+    assert not h.update(True, 0.6)
+    assert not h.update(False, 0.7)  # interrupted: the time starts again
+    assert not h.update(True, 0.8)
+    assert h.update(True, 1.3)
+
+
+def _px4_detect(throttle: float, duration_s: float, **kw: object) -> tuple[bool, bool, bool]:
+    """Flags after ``duration_s`` at ``throttle``, starting in the air (all flags false)."""
+    det = Px4LandDetector(1.0)
+    det.update(LandInputs(0.0, True, 0.5, (0, 0, 0), (0, 0, 0)), **_PX4)
+    assert not det.landed.state
+    state = None
+    t = 0.0
+    while t <= duration_s:
+        inp = LandInputs(t, True, throttle, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), **kw)  # type: ignore[arg-type]
+        state = det.update(inp, **_PX4)
+        t += 0.01
+    assert state is not None
+    return state.ground_contact, state.maybe_landed, state.landed
+
+
+_PX4 = {
+    "thr_min": 0.12,
+    "thr_hover": 0.66,
+    "manthr_min": 0.08,
+    "xy_vel_max_m_s": 1.5,
+    "z_vel_max_m_s": 0.5,
+    "rot_max_rad_s": math.radians(20.0),
+}
+
+
+def test_px4_land_detector_thresholds() -> None:
+    # Low throttle: 0.12 + 0.3 (0.66 − 0.12) = 0.282; minimum (no climb-rate control): 0.09.
+    assert _px4_detect(0.28, 2.0) == (True, False, False)
+    assert _px4_detect(0.29, 2.0) == (False, False, False)
+    assert _px4_detect(0.09, 2.0) == (True, True, True)
+    # Three stages of 1/3 s from an armed, throttled-up state.
+    det = Px4LandDetector(1.0)
+    det.update(LandInputs(0.0, True, 0.5, (0, 0, 0), (0, 0, 0)), **_PX4)
+    t_landed = None
+    for i in range(200):
+        t = 0.01 * (i + 1)
+        if det.update(LandInputs(t, True, 0.0, (0, 0, 0), (0, 0, 0)), **_PX4).landed:
+            t_landed = t
+            break
+    assert t_landed == pytest.approx(1.0, abs=0.035)  # each stage rounds up to a 10 ms update
+    # In climb-rate controlled modes ground contact also needs a commanded descent.
+    assert _px4_detect(0.0, 2.0, climb_rate_control=True) == (False, False, False)
+    assert _px4_detect(0.0, 2.0, climb_rate_control=True, descent_commanded=True)[2] is True
+
+
+def test_ardupilot_land_detector_needs_a_second_at_the_lower_limit() -> None:
+    det = ArduCopterLandDetector()
+    times = [0.01 * i for i in range(150)]
+    fired = [det.update(LandInputs(t, True, 0.0, (0, 0, 0), (0, 0, 0))) for t in times]
+    assert times[fired.index(True)] == pytest.approx(1.0, abs=0.011)
+    det = ArduCopterLandDetector()
+    rolling = [det.update(LandInputs(t, True, 0.2, (0, 0, 0), (0, 0, 0))) for t in times]
+    assert not any(rolling)  # thrust above the lower limit: it never lands
+    det = ArduCopterLandDetector()
+    sinking = [det.update(LandInputs(t, True, 0.0, (0, 0, -1.2), (0, 0, 0))) for t in times]
+    assert not any(sinking)
+
+
+# --- the flight stack -----------------------------------------------------------------------
+def test_ardupilot_climb_rate_mapping() -> None:
+    stack, _ = _stack(AP)
+    # (thrust − 0.5)·2·WPNAV_SPEED_UP (250 cm/s) up, ·WPNAV_SPEED_DN (150 cm/s) down.
+    assert stack._climb_rate(0.7) == pytest.approx(1.0)
+    assert stack._climb_rate(0.5) == 0.0
+    assert stack._climb_rate(0.3) == pytest.approx(-0.6)
+    assert stack._climb_rate(1.5) == pytest.approx(2.5)
+
+
+def test_ardupilot_ground_idle_then_thrust_takes_over_then_guided_timeout_levels() -> None:
+    stack, vehicle = _stack(AP)
+    stack.params.set("GUID_OPTIONS", 8)
+    assert stack.set_mode(0.0, mode_by_name(AP, "GUIDED")).accepted
+    assert stack.arm(0.0).accepted
+    stack.on_attitude(AttitudeCommand(0.0, TILTED, 0.0))  # thrust 0: idle, attitude ignored
+    t = _run(stack, 0.0, 0.5)
+    last = vehicle.sent[-1]
+    assert last is not None
+    assert last.throttle == 0.0
+    np.testing.assert_allclose(last.q_wb_xyzw, [0, 0, 0, 1], atol=1e-9)
+    assert stack.land_complete
+    stack.on_attitude(AttitudeCommand(t, TILTED, 0.3))
+    t_cmd = t
+    t = _run(stack, t, 0.6)  # MOT_SPOOL_TIME 0.5 s
+    assert not stack.land_complete
+    last = vehicle.sent[-1]
+    assert last is not None
+    assert last.throttle == pytest.approx(0.3)
+    np.testing.assert_allclose(last.q_wb_xyzw, TILTED, atol=1e-9)
+    # No new target for GUID_TIMEOUT (3 s): level at the target's yaw, climb-rate control.
+    t = _run(stack, t, t_cmd + 2.9 - t)
+    assert vehicle.sent[-1].q_wb_xyzw == pytest.approx(TILTED)  # type: ignore[union-attr]
+    t = _run(stack, t, 0.2)
+    np.testing.assert_allclose(vehicle.sent[-1].q_wb_xyzw, [0, 0, 0, 1], atol=1e-9)  # type: ignore[union-attr]
+    assert not stack._use_thrust
+    assert stack.disarm(t).result is CommandResult.FAILED  # not landed
+    assert stack.disarm(t, force=True).accepted
+
+
+def test_px4_offboard_entry_loss_and_failsafe_actions() -> None:
+    for action, mode, armed in ((0, "AUTO_LAND", True), (5, "AUTO_LOITER", True), (7, None, False)):
+        stack, _ = _stack(PX4)
+        stack.params.set("COM_OBL_RC_ACT", action)
+        assert stack.arm(0.0).result is CommandResult.DENIED  # POSCTL: no RC
+        offboard = mode_by_name(PX4, "OFFBOARD")
+        assert stack.set_mode(0.0, offboard).result is CommandResult.TEMPORARILY_REJECTED
+        stack.on_attitude(AttitudeCommand(0.0, (0, 0, 0, 1.0), 0.2))
+        assert stack.set_mode(0.1, offboard).accepted
+        assert stack.arm(0.1).accepted
+        _run(stack, 0.1, 0.85)
+        assert stack.mode.name == "OFFBOARD"  # 0.95 s since the set-point: still fresh
+        _run(stack, 0.95, 0.1)
+        assert stack.armed is armed
+        if mode is not None:
+            assert stack.mode.name == mode
+        assert stack.failsafe == "offboard lost"
+
+
+def test_px4_preflight_disarm_when_it_never_takes_off() -> None:
+    stack, _ = _stack(PX4)
+    stack.on_attitude(AttitudeCommand(0.0, (0, 0, 0, 1.0), 0.0))
+    assert stack.set_mode(0.0, mode_by_name(PX4, "OFFBOARD")).accepted
+    assert stack.arm(0.0).accepted
+    t = 0.0
+    while t < 9.9:
+        stack.on_attitude(AttitudeCommand(t, (0, 0, 0, 1.0), 0.0))
+        t = _run(stack, t, 0.1)
+    assert stack.armed
+    for _ in range(3):
+        stack.on_attitude(AttitudeCommand(t, (0, 0, 0, 1.0), 0.0))
+        t = _run(stack, t, 0.1)
+    assert not stack.armed  # COM_DISARM_PRFLT 10 s
