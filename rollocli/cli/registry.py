@@ -15,6 +15,7 @@ _BUILT: list[tuple[str, str]] = [
     ("rollocli.cli.fly", "fly"),
     ("rollocli.cli.analyse", "analyse"),
     ("rollocli.cli.tune", "tune"),
+    ("rollocli.cli.sitl", "sitl"),
 ]
 
 #: Commands the product has but this build does not yet: (name, summary, where it is tracked).

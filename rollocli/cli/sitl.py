@@ -8,7 +8,6 @@ from types import FrameType
 
 import click
 
-from rollocli.cli.main import run_guarded
 from rollocli.cli.options import profile_option, seed_option
 from rollocli.config import load_mission, load_profile
 
@@ -100,6 +99,10 @@ def sitl(
       rollo sitl test_course --autopilot ardupilot --mavlink tcpin:127.0.0.1:5760
       rollo sitl --mavlink udpout:127.0.0.1:14540 --px4-sih-current
     """
+
+    # Imported here: rollocli.cli.main imports every command, so importing it at the top would
+    # be a cycle when this module is imported first.
+    from rollocli.cli.main import run_guarded  # noqa: PLC0415
 
     def body() -> None:
         from rollocli.link.sitl import MavlinkPlant  # noqa: PLC0415  (pymavlink, pybullet)

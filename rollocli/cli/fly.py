@@ -1,0 +1,274 @@
+"""``rollo fly``: the autonomy on a real (or SITL) PX4 or ArduPilot autopilot over MAVLink."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import click
+
+from rollocli.cli.main import run_guarded
+from rollocli.cli.options import json_option, profile_option
+from rollocli.errors import LinkError, UsageError
+
+if TYPE_CHECKING:
+    from rollocli.config import Mission, Profile
+    from rollocli.link import FlightSession, Supervisor
+    from rollocli.recording import Recorder
+
+__all__ = ["fly"]
+
+
+@click.command()
+@click.argument("mission_name", metavar="MISSION")
+@profile_option
+@click.option(
+    "--connect",
+    "url",
+    required=True,
+    metavar="URL",
+    help="MAVLink URL as pymavlink takes it: udpin:0.0.0.0:14540, tcp:127.0.0.1:5760, "
+    "/dev/ttyACM0,921600.",
+)
+@click.option(
+    "--autopilot",
+    type=click.Choice(["auto", "px4", "ardupilot"]),
+    default="auto",
+    show_default=True,
+    help="Expect this flight stack (auto: from the HEARTBEAT).",
+)
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=Path("runs/fly.mcap"),
+    show_default=True,
+    help="The run's MCAP log.",
+)
+@click.option("--yes", is_flag=True, help="Arm without asking.")
+@click.option(
+    "--dry-run", is_flag=True, help="Shadow mode: no arming, no set-points; log what would be sent."
+)
+@click.option(
+    "--signing-key",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="MAVLink 2 signing: a 32-byte key file, or a passphrase file (SHA-256).",
+)
+@click.option(
+    "--timeout",
+    "timeout_s",
+    type=float,
+    default=10.0,
+    show_default=True,
+    help="Seconds to wait for the autopilot's heartbeat.",
+)
+@json_option
+def fly(
+    mission_name: str,
+    profile_name: str,
+    url: str,
+    autopilot: Literal["auto", "px4", "ardupilot"],
+    out: Path,
+    yes: bool,
+    dry_run: bool,
+    signing_key: Path | None,
+    timeout_s: float,
+    as_json: bool,
+) -> None:
+    """Fly MISSION on a Pixhawk (PX4 OFFBOARD or ArduPilot GUIDED) with rollo's autonomy.
+
+    Connects, prints the pre-flight report (heartbeat, position, battery, start, geofence and the
+    autopilot's failsafe, hover and land-detector parameters), asks before arming unless --yes,
+    flies, lands and disarms. Ctrl-C lands; a second Ctrl-C force-disarms.
+
+    \b
+    Examples:
+      rollo fly test_course --connect udpin:0.0.0.0:14540 --dry-run
+      rollo fly test_course --connect tcp:127.0.0.1:5760 --autopilot ardupilot --yes
+    """
+
+    def body() -> int:
+        return _fly(
+            mission_name,
+            profile_name,
+            url,
+            autopilot,
+            out,
+            yes=yes,
+            dry_run=dry_run,
+            signing_key=signing_key,
+            timeout_s=timeout_s,
+            as_json=as_json,
+        )
+
+    code = run_guarded(body)
+    sys.exit(code or 0)
+
+
+def _fly(
+    mission_name: str,
+    profile_name: str,
+    url: str,
+    autopilot: Literal["auto", "px4", "ardupilot"],
+    out: Path,
+    *,
+    yes: bool,
+    dry_run: bool,
+    signing_key: Path | None,
+    timeout_s: float,
+    as_json: bool,
+) -> int:
+    from rollocli.config import Mobility, load_mission, load_profile, resolve  # noqa: PLC0415
+    from rollocli.link import (  # noqa: PLC0415
+        FlightSession,
+        Link,
+        PreflightRefusedError,
+        Supervisor,
+        SupervisorConfig,
+        gather_inputs,
+        load_signing_key,
+        run_preflight,
+    )
+    from rollocli.recording import Recorder  # noqa: PLC0415
+
+    profile = load_profile(profile_name)
+    mission = load_mission(mission_name)
+    key = None if signing_key is None else load_signing_key(signing_key)
+    link = Link.connect(
+        url, autopilot=autopilot, timeout_s=timeout_s, signing_key=key, dry_run=dry_run
+    )
+    try:
+        time.sleep(0.5)  # let the requested streams arrive
+        start = mission.start_p_world_m
+        report = run_preflight(
+            gather_inputs(link),
+            profile,
+            start_xy_m=(start[0], start[1]),
+            start_tolerance_m=max(0.5, mission.tolerance_m),
+            bounds_m=mission.bounds_m,
+            rolling=mission.mobility is not Mobility.FLY_ONLY,
+        )
+        if not as_json:
+            click.echo(report.text())
+        if not report.ok and not dry_run:
+            raise PreflightRefusedError([(c.name, c.detail) for c in report.failed])
+        if not dry_run and not yes:
+            _confirm(link.autopilot.rollo_mode_name)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        recorder = Recorder(
+            out,
+            command=shlex.join(["rollo", *sys.argv[1:]]),
+            profile_name=profile.name,
+            mission_name=mission.name,
+            profile_yaml=resolve(profile_name, "profiles").read_text(encoding="utf-8"),
+            mission_yaml=resolve(mission_name, "missions").read_text(encoding="utf-8"),
+        )
+        supervisor = Supervisor(
+            SupervisorConfig(
+                bounds_m=mission.bounds_m,
+                reserve_soc=profile.battery.reserve_soc,
+                hover_throttle=profile.hover_throttle,
+                dry_run=dry_run,
+            )
+        )
+        session = FlightSession(link, supervisor, recorder)
+        how = "?"
+        try:
+            with session.signals():
+                session.engage(report)
+                how = _run(session, mission, profile, recorder, supervisor)
+                if not session.finished:
+                    session.finish()
+                    session.run_until_done()
+        finally:
+            if not session.finished and not dry_run:
+                session.finish()
+                with session.signals():
+                    session.run_until_done()
+            recorder.close()
+        doc: dict[str, Any] = {
+            "preflight": report.to_dict(),
+            "mission": mission.name,
+            "autonomy": how,
+            "phase": supervisor.phase.value,
+            "reason": None if supervisor.reason is None else supervisor.reason.value,
+            "history": [[round(t, 3), p.value, text] for t, p, text in supervisor.history],
+            "dry_run": dry_run,
+            "shadow_records": len(link.shadow),
+            "log": str(out),
+        }
+        if as_json:
+            click.echo(json.dumps(doc))
+        else:
+            click.echo(f"autonomy: {how}")
+            for t, p, text in supervisor.history:
+                click.echo(f"  {t:9.2f} s  {p.value:10s} {text}")
+            click.echo(f"log: {out}")
+        return 0 if supervisor.phase.value == "done" else 1
+    finally:
+        link.close()
+
+
+def _confirm(mode: str) -> None:
+    if not sys.stdin.isatty():
+        msg = "refusing to arm: no terminal to ask on (pass --yes to arm without asking)"
+        raise UsageError(msg)
+    if not click.confirm(f"Arm and fly in {mode}?", default=False, err=True):
+        msg = "not armed: the operator declined"
+        raise LinkError(msg)
+
+
+def _run(
+    session: FlightSession,
+    mission: Mission,
+    profile: Profile,
+    recorder: Recorder,
+    supervisor: Supervisor,
+) -> str:
+    """Hand over to the autonomy's ``run_mission`` if it exists, else a take-off/hold/land."""
+    try:
+        from rollocli.autonomy import run_mission  # type: ignore[attr-defined]  # noqa: PLC0415
+    except ImportError:
+        _hop(session, profile, recorder)
+        return "take-off, hold and land (rollocli.autonomy.run_mission is not built yet)"
+    run_mission(session, mission, profile, recorder, supervisor)
+    return "rollocli.autonomy.run_mission"
+
+
+def _hop(session: FlightSession, profile: Profile, recorder: Recorder) -> None:
+    """Take off over the start, hold 5 s at 1 m, land; the hybrid controller at its rate."""
+    import numpy as np  # noqa: PLC0415
+
+    from rollocli.autonomy import ControlLoop  # noqa: PLC0415
+    from rollocli.control import HybridController, MotionSetpoint  # noqa: PLC0415
+    from rollocli.vehicle import Mode, StateEstimate  # noqa: PLC0415
+
+    controller = HybridController(profile, Mode.ROLLING)
+    first = session.estimate()
+    if first is None:
+        msg = "no estimate from the autopilot"
+        raise LinkError(msg)
+    hold_p = np.array([first.p_world_m[0], first.p_world_m[1], 1.0])
+    t0 = session.time_s()
+    state = {"landing": False}
+
+    def source(t_s: float, estimate: StateEstimate, mode: Mode) -> MotionSetpoint:
+        flying = t_s - t0 < 10.0
+        if not flying:
+            state["landing"] = True
+        want = Mode.FLYING if flying else Mode.ROLLING
+        return MotionSetpoint.hold(t_s, hold_p if flying else first.p_world_m, want)
+
+    loop = ControlLoop(session, controller, source, recorder)
+    period = 1.0 / profile.rates.controller_hz
+    next_t = time.monotonic()
+    while session.active:
+        loop(session.time_s())
+        if state["landing"] and controller.mode is Mode.ROLLING:
+            break
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))

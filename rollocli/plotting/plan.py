@@ -1,0 +1,82 @@
+"""The planning figure: the world from above and from the side, rolling blue and flying red."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib as mpl
+
+mpl.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Polygon, Rectangle
+from numpy.typing import NDArray
+
+from rollocli.geometry import Box
+
+__all__ = ["plot_paths"]
+
+
+def _footprint(box: Box) -> NDArray[np.float64]:
+    sx, sy, _ = box.size_m
+    c, s = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
+    corners = np.array([[-sx, -sy], [sx, -sy], [sx, sy], [-sx, sy]]) / 2.0
+    return np.asarray(corners @ np.array([[c, s], [-s, c]]) + np.array(box.center_m[:2]))
+
+
+def plot_paths(
+    path: Path,
+    title: str,
+    boxes: Sequence[Box],
+    tracks: Sequence[tuple[NDArray[np.float64], Sequence[str]]],
+    waypoints: Sequence[tuple[float, float]] = (),
+) -> Path:
+    """Write a PNG: top view and side view (x–z) of the boxes and each track coloured by mode.
+
+    Args:
+        path: the PNG to write.
+        title: the figure's title.
+        boxes: the world (the ceiling is drawn only in the side view).
+        tracks: (points (N, 3), modes (N,) "rolling"/"flying"/…) pairs: plans or flown paths.
+        waypoints: goals, drawn as circles.
+    """
+    fig, (top, side) = plt.subplots(
+        2, 1, figsize=(8.0, 9.0), dpi=110, gridspec_kw={"height_ratios": [3, 1]}
+    )
+    for box in boxes:
+        colour = "tab:red" if box.removable else ("0.75" if box.name == "ceiling" else "0.3")
+        if box.name != "ceiling":
+            top.add_patch(Polygon(_footprint(box), color=colour, alpha=0.6, lw=0))
+        xs = _footprint(box)[:, 0]
+        z0 = box.center_m[2] - box.size_m[2] / 2
+        side.add_patch(
+            Rectangle((xs.min(), z0), xs.max() - xs.min(), box.size_m[2], color=colour, alpha=0.3)
+        )
+    for points, modes in tracks:
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        flying = np.array([m != "rolling" for m in modes], dtype=bool)
+        for ax, (i, j) in ((top, (0, 1)), (side, (0, 2))):
+            for k in range(len(pts) - 1):
+                colour = "tab:red" if flying[k] or flying[k + 1] else "tab:blue"
+                ax.plot(pts[k : k + 2, i], pts[k : k + 2, j], color=colour, lw=2)
+    for x, y in waypoints:
+        top.plot(x, y, "o", color="magenta", ms=6, mfc="none")
+    top.set_aspect("equal")
+    top.set_title(title)
+    top.set_xlabel("x east [m]")
+    top.set_ylabel("y north [m]")
+    side.set_xlabel("x east [m]")
+    side.set_ylabel("z [m]")
+    top.plot([], [], color="tab:blue", lw=2, label="rolling")
+    top.plot([], [], color="tab:red", lw=2, label="flying")
+    top.legend(loc="upper right", fontsize=8)
+    side.autoscale()
+    top.autoscale()
+    top.set_aspect("equal")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,129 @@
+"""``rollo plan`` and ``rollo sim`` end to end: the decisions the missions force."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from rollocli.cli.main import cli
+from rollocli.recording import read_run
+
+SHORT_HOP = """\
+schema: rollo.mission/1
+name: short_hop
+description: A 0.4 m box across a 1.6 m corridor, then the goal.
+mobility: {mobility}
+obstacles: {obstacles}
+known_map: true
+time_limit_s: 40.0
+world:
+  x_m: [-1.0, 4.0]
+  y_m: [-0.8, 0.8]
+  height_m: 2.0
+  walls:
+    - {{from_m: [-1.0, -0.85], to_m: [4.0, -0.85], height_m: 1.5, thickness_m: 0.1}}
+    - {{from_m: [-1.0, 0.85], to_m: [4.0, 0.85], height_m: 1.5, thickness_m: 0.1}}
+  obstacles:
+    - {{center_m: [1.3, 0.0], size_m: [0.2, 1.6], height_m: 0.4}}
+start: {{x_m: 0.0, y_m: 0.0, yaw_deg: 0.0}}
+goals:
+  - {{x_m: 2.7, y_m: 0.0}}
+"""
+
+
+def _mission(tmp_path: Path, mobility: str = "hybrid", obstacles: bool = True) -> Path:
+    path = tmp_path / f"short_hop_{mobility}_{obstacles}.yaml"
+    path.write_text(SHORT_HOP.format(mobility=mobility, obstacles=str(obstacles).lower()))
+    return path
+
+
+def _plan(*args: str) -> dict[str, object]:
+    result = CliRunner().invoke(cli, ["plan", *args, "--json", "--out", "/dev/null"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert isinstance(doc, dict)
+    return doc
+
+
+def test_plan_test_course_hops_the_three_obstacles() -> None:
+    hybrid = _plan("test_course")
+    clear = _plan("test_course", "--no-obstacles")
+    fly = _plan("test_course", "--mobility", "fly-only")
+    assert hybrid["takeoffs"] == 3
+    assert clear["takeoffs"] == 0
+    assert clear["flying_distance_m"] == 0.0
+    assert fly["rolling_distance_m"] == 0.0
+    energies = [d["estimated_energy_j"] for d in (clear, hybrid, fly)]
+    assert energies == sorted(energies)  # rolling < hybrid < flying
+    modes = {p[3] for p in hybrid["path"]}  # type: ignore[union-attr]
+    assert modes == {"rolling", "flying"}
+    # A lap of the paper's course is about 18 m.
+    assert 15.0 < float(clear["length_m"]) < 24.0  # type: ignore[arg-type]
+
+
+def test_plan_roll_only_with_obstacles_has_no_path() -> None:
+    result = CliRunner().invoke(
+        cli, ["plan", "test_course", "--mobility", "roll-only", "--out", "/dev/null"]
+    )
+    assert result.exit_code != 0
+    assert result.output.strip().splitlines()[-1].startswith("error: ")
+
+
+def test_plan_writes_a_picture(tmp_path: Path) -> None:
+    out = tmp_path / "plan.png"
+    result = CliRunner().invoke(cli, ["plan", "hop_obstacle", "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert out.stat().st_size > 20_000
+
+
+def test_sim_rolls_when_it_can(tmp_path: Path) -> None:
+    log = tmp_path / "roll.mcap"
+    result = CliRunner().invoke(
+        cli,
+        ["sim", str(_mission(tmp_path, obstacles=False)), "--out", str(log), "--json"],
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "goal_reached"
+    assert doc["takeoffs"] == 0
+    assert doc["per_mode"]["flying"]["time_s"] == 0.0
+    assert doc["per_mode"]["rolling"]["mean_power_w"] == pytest.approx(194.5, rel=0.15)
+    # The plan's prediction is close for a straight roll.
+    assert doc["energy_j"] == pytest.approx(doc["predicted_energy_j"], rel=0.25)
+    run = read_run(log)
+    for topic in ("/rollo/plan/global", "/rollo/plan/local", "/rollo/lidar", "/rollo/battery"):
+        assert topic in run.topics
+    # rollo analyse reads the run back to the same energy.
+    analysed = CliRunner().invoke(cli, ["analyse", str(log), "--json"])
+    assert analysed.exit_code == 0, analysed.output
+    assert json.loads(analysed.stdout)["energy_j"] == pytest.approx(doc["energy_j"], rel=0.02)
+
+
+def test_sim_hops_an_obstacle_and_lands(tmp_path: Path) -> None:
+    result = CliRunner().invoke(
+        cli, ["sim", str(_mission(tmp_path)), "--out", str(tmp_path / "hop.mcap"), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "goal_reached"
+    assert doc["takeoffs"] == 1
+    assert doc["collisions"] == 0
+    assert doc["per_mode"]["flying"]["distance_m"] > 0.3
+    assert doc["per_mode"]["rolling"]["distance_m"] > 1.0
+
+
+def test_sim_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(SHORT_HOP.format(mobility="sideways", obstacles="true"))
+    out = subprocess.run(
+        [sys.executable, "-m", "rollocli", "sim", str(bad)], capture_output=True, text=True
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0
+    assert "mobility" in out.stderr
+    assert "Traceback" not in out.stderr
