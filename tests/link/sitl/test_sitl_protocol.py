@@ -7,6 +7,7 @@ import struct
 
 import numpy as np
 import pytest
+from pymavlink import mavutil
 from sitl_support import (
     AP_GUIDED,
     AP_LAND,
@@ -14,9 +15,12 @@ from sitl_support import (
     MAV_CMD_DO_SET_MODE,
     MAV_CMD_SET_MESSAGE_INTERVAL,
     PROFILE,
+    free_tcp_port,
     sitl_session,
     wait_until,
 )
+
+from rollocli.link.sitl import MavlinkPlant
 
 ACCEPTED, TEMPORARILY_REJECTED, DENIED, UNSUPPORTED, FAILED = 0, 1, 2, 3, 4
 
@@ -218,3 +222,21 @@ def test_distance_sensors_on_the_floor() -> None:
         assert down.current_distance == pytest.approx(r_cm, abs=4)  # 1 cm sensor noise
         assert up.current_distance == up.max_distance + 1  # no ceiling: out of range
         assert down.max_distance == round(PROFILE.sensors.height_down.max_range_m * 100)
+
+
+def test_tcp_server_like_ardupilot_sitl() -> None:
+    port = free_tcp_port()
+    sitl = MavlinkPlant(PROFILE, url=f"tcpin:127.0.0.1:{port}", autopilot="ardupilot", speed=4.0)
+    try:
+        sitl.start()
+        conn = mavutil.mavlink_connection(
+            f"tcp:127.0.0.1:{port}", source_system=255, source_component=190
+        )
+        try:
+            hb = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=3.0)
+            assert hb is not None
+            assert (hb.get_srcSystem(), hb.autopilot) == (1, 3)
+        finally:
+            conn.close()
+    finally:
+        sitl.close()
