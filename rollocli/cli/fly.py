@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import click
 
-from rollocli.cli.main import run_guarded
 from rollocli.cli.options import json_option, profile_option
 from rollocli.errors import LinkError, UsageError
 
@@ -20,7 +19,10 @@ if TYPE_CHECKING:
     from rollocli.link import FlightSession, Supervisor
     from rollocli.recording import Recorder
 
-__all__ = ["fly"]
+__all__ = ["HOP_HOLD_S", "fly"]
+
+#: How long the stand-in mission (until the autonomy's ``run_mission`` exists) holds in the air.
+HOP_HOLD_S = 5.0
 
 
 @click.command()
@@ -104,6 +106,8 @@ def fly(
             timeout_s=timeout_s,
             as_json=as_json,
         )
+
+    from rollocli.cli.main import run_guarded  # noqa: PLC0415  (no cycle when imported first)
 
     code = run_guarded(body)
     sys.exit(code or 0)
@@ -230,9 +234,10 @@ def _run(
     supervisor: Supervisor,
 ) -> str:
     """Hand over to the autonomy's ``run_mission`` if it exists, else a take-off/hold/land."""
-    try:
-        from rollocli.autonomy import run_mission  # type: ignore[attr-defined]  # noqa: PLC0415
-    except ImportError:
+    import importlib  # noqa: PLC0415
+
+    run_mission = getattr(importlib.import_module("rollocli.autonomy"), "run_mission", None)
+    if run_mission is None:
         _hop(session, profile, recorder)
         return "take-off, hold and land (rollocli.autonomy.run_mission is not built yet)"
     run_mission(session, mission, profile, recorder, supervisor)
@@ -240,7 +245,7 @@ def _run(
 
 
 def _hop(session: FlightSession, profile: Profile, recorder: Recorder) -> None:
-    """Take off over the start, hold 5 s at 1 m, land; the hybrid controller at its rate."""
+    """Take off where the vehicle is, hold :data:`HOP_HOLD_S` at 1 m, land (hybrid controller)."""
     import numpy as np  # noqa: PLC0415
 
     from rollocli.autonomy import ControlLoop  # noqa: PLC0415
@@ -257,7 +262,7 @@ def _hop(session: FlightSession, profile: Profile, recorder: Recorder) -> None:
     state = {"landing": False}
 
     def source(t_s: float, estimate: StateEstimate, mode: Mode) -> MotionSetpoint:
-        flying = t_s - t0 < 10.0
+        flying = t_s - t0 < HOP_HOLD_S
         if not flying:
             state["landing"] = True
         want = Mode.FLYING if flying else Mode.ROLLING

@@ -560,6 +560,11 @@ class Link(Vehicle):
         with self._lock:
             return self._latest.get(kind)
 
+    def latest_rx_s(self, kind: str) -> float:
+        """When (rollo's clock) the latest message of a type arrived (-inf if never)."""
+        stamped = self._get(kind)
+        return -math.inf if stamped is None else stamped.rx_s
+
     def latest_message(self, kind: str) -> Any | None:
         """The latest message of a type from the autopilot (for reports and tests)."""
         stamped = self._get(kind)
@@ -961,7 +966,7 @@ class Link(Vehicle):
     # ------------------------------------------------------------------ parameters
 
     def read_params(
-        self, names: Iterable[str], *, timeout_s: float = 1.5, retries: int = 2
+        self, names: Iterable[str], *, timeout_s: float = 0.9, retries: int = 2
     ) -> dict[str, float | int | None]:
         """Read parameters with PARAM_REQUEST_READ; a parameter that never answers is None."""
         wanted = list(dict.fromkeys(names))

@@ -114,11 +114,11 @@ class FlightSession(Vehicle):
         until HEARTBEAT shows the mode and the arming. A dry run arms nothing and goes ACTIVE.
 
         Raises:
-            PreflightRefusedError: the report has a failed check.
+            PreflightRefusedError: the report has a failed check (not in a dry run).
             CommandRefusedError: the autopilot refused the mode or the arming (COMMAND_ACK result).
             LinkError: the autopilot never showed the mode and the arming.
         """
-        if not report.ok:
+        if not report.ok and not self.dry_run:
             raise PreflightRefusedError([(c.name, c.detail) for c in report.failed])
         if self.dry_run:
             self._event("supervisor", "dry run: no arming, set-points logged only")

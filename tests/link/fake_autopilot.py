@@ -190,7 +190,8 @@ class FakeAutopilot:
                 next_hb = now + 1.0 / cfg.heartbeat_hz
                 self._heartbeat()
             if now >= next_stream:
-                next_stream = now + 1.0 / cfg.rate_hz
+                # Fixed schedule (no drift): the stream keeps its rate on average.
+                next_stream = max(next_stream + 1.0 / cfg.rate_hz, now - 1.0 / cfg.rate_hz)
                 self._stream(slow=tick % slow_every == 0)
                 tick += 1
 

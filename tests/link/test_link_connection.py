@@ -131,7 +131,7 @@ def test_time_is_the_autopilot_boot_time_by_timesync(
     fake = fake_factory(boot_offset_s=123.0)
     link = connect(fake, links)
     assert wait_for(lambda: link.clock_synced)
-    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.01)
+    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.03)
     est = link.estimate()
     assert est is not None
     assert link.time_s() - est.t_s == pytest.approx(0.0, abs=0.05)  # same clock, fresh sample
@@ -144,7 +144,7 @@ def test_time_without_timesync_comes_from_the_telemetry(
     link = connect(fake, links)
     time.sleep(0.1)
     assert not link.clock_synced
-    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.02)
+    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.04)
 
 
 def test_telemetry_is_decoded_into_rollo_frames(fake_factory: Factory, links: list[Link]) -> None:

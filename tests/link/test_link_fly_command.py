@@ -1,0 +1,122 @@
+"""``rollo fly`` through click's CliRunner against the fake autopilot, and one real subprocess."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from fake_autopilot import FakeAutopilot
+from pymavlink.dialects.v20 import ardupilotmega as mav2
+
+import rollocli.cli.fly as fly_module
+from rollocli.cli.main import cli
+from rollocli.recording import TOPIC_ATTITUDE_SETPOINT, TOPIC_EVENTS, read_run
+
+Factory = Callable[..., FakeAutopilot]
+START_NED = (0.6, 0.6, -0.2)  # test_course starts at ENU (0.6, 0.6): the same in NED
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(cli, ["fly", "test_course", *args])
+    return result.exit_code, result.stdout, result.stderr
+
+
+@pytest.fixture(autouse=True)
+def short_hop(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(fly_module, "HOP_HOLD_S", 0.3)
+
+
+def test_a_wrong_url_is_one_line_and_exit_2() -> None:
+    code, out, err = run("--connect", "localhost:14550")
+    assert code == 2
+    assert out == ""
+    assert err.count("\n") == 1
+    assert err.startswith("error: cannot use --connect 'localhost:14550': ")
+
+
+def test_no_heartbeat_is_one_line_and_exit_1(fake_factory: Factory) -> None:
+    fake = fake_factory()
+    fake.silent.set()
+    code, _, err = run("--connect", fake.url, "--timeout", "0.3")
+    assert code == 1
+    assert err == f"error: no autopilot heartbeat on {fake.url} within 0.3 s\n"
+
+
+def test_a_mis_set_failsafe_refuses_with_one_line(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(
+        position_ned_m=START_NED, params={"COM_OBL_RC_ACT": (0, mav2.MAV_PARAM_TYPE_INT32)}
+    )
+    code, out, err = run("--connect", fake.url, "--yes", "--out", str(tmp_path / "f.mcap"))
+    assert code == 1
+    assert "FAIL  COM_OBL_RC_ACT" in out  # the report was shown
+    assert err == (
+        "error: pre-flight refused to arm: COM_OBL_RC_ACT: 0 (Position); "
+        "offboard loss must land (4) or hold (5)\n"
+    )
+    assert not fake.armed
+
+
+def test_a_refused_arming_is_one_line(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(
+        autopilot="ardupilot", position_ned_m=START_NED, refuse_arm=mav2.MAV_RESULT_DENIED
+    )
+    code, _, err = run("--connect", fake.url, "--yes", "--out", str(tmp_path / "f.mcap"))
+    assert code == 1
+    assert err == "error: arming refused by the autopilot: MAV_RESULT_DENIED\n"
+
+
+def test_without_a_terminal_it_will_not_arm_unasked(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(position_ned_m=START_NED)
+    code, _, err = run("--connect", fake.url, "--out", str(tmp_path / "f.mcap"))
+    assert code == 2
+    assert err.startswith("error: refusing to arm: no terminal to ask on")
+    assert not fake.armed
+
+
+def test_dry_run_json_sends_nothing_and_logs(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(position_ned_m=START_NED)
+    out_path = tmp_path / "dry.mcap"
+    code, out, _ = run("--connect", fake.url, "--dry-run", "--json", "--out", str(out_path))
+    assert code == 0
+    doc = json.loads(out)
+    assert doc["dry_run"] is True
+    assert doc["preflight"]["ok"] is True
+    assert doc["phase"] == "done"
+    assert doc["shadow_records"] > 0
+    assert fake.of_type("SET_ATTITUDE_TARGET") == []
+    assert set(fake.command_ids()) == {mav2.MAV_CMD_SET_MESSAGE_INTERVAL}
+    log = read_run(out_path)
+    assert TOPIC_EVENTS in log.topics
+
+
+def test_a_flight_arms_flies_lands_disarms_and_records(
+    fake_factory: Factory, tmp_path: Path
+) -> None:
+    fake = fake_factory(position_ned_m=START_NED, disarm_on_land=False)
+    out_path = tmp_path / "fly.mcap"
+    code, out, err = run("--connect", fake.url, "--yes", "--out", str(out_path))
+    assert code == 0, err
+    assert "ready to arm" in out
+    assert "done" in out
+    assert not fake.armed
+    assert len(fake.of_type("SET_ATTITUDE_TARGET")) > 20
+    log = read_run(out_path)
+    assert TOPIC_ATTITUDE_SETPOINT in log.topics
+    assert not log.partial
+
+
+def test_help_in_a_real_process() -> None:
+    run_ = subprocess.run(
+        [sys.executable, "-m", "rollocli", "fly", "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    )
+    assert "--connect URL" in run_.stdout
+    assert "--dry-run" in run_.stdout
