@@ -132,8 +132,8 @@ controller:
       margin: 1.5            # [assumed] adaptive holds 1.5 × the least thrust the motion needs
   mode:
     takeoff_clearance_m: 0.5 # [assumed] down clearance (from the sensor) that ends a take-off
-    takeoff_climb_rate_m_s: 0.5
-    landing_descent_rate_m_s: 0.3
+    takeoff_climb_rate_m_s: 1.0   # [assumed] a quick hop: climb at 1 m/s
+    landing_descent_rate_m_s: 0.5 # [assumed] onto the wheels at 0.5 m/s
     landed_clearance_tolerance_m: 0.05
     landed_hold_s: 1.0       # [paper] "lower than a certain threshold for 1 second"
 

@@ -21,10 +21,12 @@ from rollocli.control import HybridController, MotionSetpoint
 from rollocli.geometry import d_s1, yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
+    EnergyModel,
     GlobalPlannerOptions,
     HybridPath,
     LocalPlan,
     LocalPlanner,
+    LocalPlannerOptions,
     NoPathError,
     VehicleEnvelope,
     cloud_to_level,
@@ -32,15 +34,28 @@ from rollocli.planning import (
     local_goal,
     nearest_node_index,
     plan,
+    rolling_turn_rad,
 )
 from rollocli.recording import Recorder
 from rollocli.timing import Scheduler
 from rollocli.vehicle import Mode, StateEstimate, Vehicle
 
-__all__ = ["Autonomy", "AutonomyOptions", "Outcome", "plan_mission"]
+__all__ = [
+    "Autonomy",
+    "AutonomyOptions",
+    "MissionEstimate",
+    "Outcome",
+    "estimate_mission",
+    "plan_mission",
+]
 
 
 _TURN_ON_SPOT_RAD = math.radians(25.0)
+
+#: The paper's speed for both modes (its power Table and its energy experiments).
+NOMINAL_SPEED_M_S = 0.3
+#: Horizontal speed of a hybrid run's hops over obstacles.
+HOP_SPEED_M_S = 0.6
 
 
 class Outcome(enum.Enum):
@@ -95,8 +110,19 @@ def _prior(mission: Mission) -> OccupancyMap | None:
     return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1)
 
 
+def flying_speed_m_s(mission: Mission) -> float:
+    """Horizontal flying speed: the paper's 0.3 m/s when flying only, quicker hops when hybrid.
+
+    The paper compares rolling and flying at 0.3 m/s; a hybrid run flies only to hop, and a
+    hop's energy is hover power × its duration, so hops go at :data:`HOP_SPEED_M_S`.
+    """
+    return HOP_SPEED_M_S if mission.mobility is Mobility.HYBRID else NOMINAL_SPEED_M_S
+
+
 def _planner_options(mission: Mission) -> GlobalPlannerOptions:
-    return GlobalPlannerOptions(mobility=Mobility(mission.mobility.value))
+    return GlobalPlannerOptions(
+        mobility=Mobility(mission.mobility.value), flying_speed_m_s=flying_speed_m_s(mission)
+    )
 
 
 def plan_mission(mission: Mission, profile: Profile, boxes_known: bool = True) -> list[HybridPath]:
@@ -125,6 +151,54 @@ def plan_mission(mission: Mission, profile: Profile, boxes_known: bool = True) -
         start = np.array(path.nodes[-1][:3])
         mode = path.nodes[-1][3]
     return legs
+
+
+@dataclass(frozen=True)
+class MissionEstimate:
+    """The plan's prediction for a whole mission.
+
+    Attributes:
+        legs: the planned legs, goal to goal.
+        energy_j, time_s: the legs' energy and time at the nominal speeds plus the turns on the
+            spot that the rolling stretches need (the legs meet at the goals, where most of the
+            course's hairpins are, so turns are counted over the joined path).
+        turn_rad: the heading change rolled on the spot.
+    """
+
+    legs: list[HybridPath]
+    energy_j: float
+    time_s: float
+    turn_rad: float
+
+    def to_json(self) -> dict[str, object]:
+        """The ``rollo plan --json`` document."""
+        nodes = [n for leg in self.legs for n in leg.nodes]
+        return {
+            "length_m": sum(leg.length_m for leg in self.legs),
+            "rolling_distance_m": sum(leg.rolling_distance_m for leg in self.legs),
+            "flying_distance_m": sum(leg.flying_distance_m for leg in self.legs),
+            "takeoffs": sum(leg.takeoffs for leg in self.legs),
+            "estimated_energy_j": self.energy_j,
+            "estimated_time_s": self.time_s,
+            "turn_on_spot_rad": self.turn_rad,
+            "planning_time_s": sum(leg.planning_time_s for leg in self.legs),
+            "path": [[x, y, z, mode.value] for x, y, z, mode in nodes],
+        }
+
+
+def estimate_mission(
+    mission: Mission, profile: Profile, boxes_known: bool = True
+) -> MissionEstimate:
+    """Plan a mission (:func:`plan_mission`) and add up its predicted energy and time."""
+    legs = plan_mission(mission, profile, boxes_known)
+    energy = EnergyModel.from_profile(profile, flying_speed_m_s=flying_speed_m_s(mission))
+    turn = rolling_turn_rad([n for leg in legs for n in leg.nodes])
+    return MissionEstimate(
+        legs,
+        sum(leg.estimated_energy_j for leg in legs) + energy.turn_j(turn),
+        sum(leg.estimated_time_s for leg in legs) + energy.turn_s(turn),
+        turn,
+    )
 
 
 @dataclass
@@ -170,7 +244,9 @@ class Autonomy:
         self.options = options or AutonomyOptions()
         self.envelope = VehicleEnvelope.from_profile(profile)
         self.mapper = Mapper(mission.bounds_m, profile, 0.1, prior=_prior(mission))
-        self.local_planner = LocalPlanner(profile)
+        self.local_planner = LocalPlanner(
+            profile, LocalPlannerOptions(flying_speed_m_s=flying_speed_m_s(mission))
+        )
         self.goals = _goal_points(mission, profile)
         self.progress = Progress()
         self.outcome = Outcome.RUNNING

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import click
 
@@ -55,7 +54,7 @@ def plan(
     """
 
     def body() -> None:
-        from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+        from rollocli.autonomy.pipeline import estimate_mission  # noqa: PLC0415
         from rollocli.config import load_mission, load_profile  # noqa: PLC0415
         from rollocli.plotting.plan import plot_paths  # noqa: PLC0415
 
@@ -63,18 +62,9 @@ def plan(
         mission = load_mission(mission_name, obstacles=obstacles, mobility=mobility)
         for line in dict.fromkeys(mission.check_against(profile)):
             click.echo(f"warning: {line}", err=True)
-        legs = plan_mission(mission, profile)
-        nodes = [n for leg in legs for n in leg.nodes]
-        doc: dict[str, Any] = {
-            "length_m": sum(leg.length_m for leg in legs),
-            "rolling_distance_m": sum(leg.rolling_distance_m for leg in legs),
-            "flying_distance_m": sum(leg.flying_distance_m for leg in legs),
-            "takeoffs": sum(leg.takeoffs for leg in legs),
-            "estimated_energy_j": sum(leg.estimated_energy_j for leg in legs),
-            "estimated_time_s": sum(leg.estimated_time_s for leg in legs),
-            "planning_time_s": sum(leg.planning_time_s for leg in legs),
-            "path": [[x, y, z, mode.value] for x, y, z, mode in nodes],
-        }
+        estimate = estimate_mission(mission, profile)
+        doc = estimate.to_json()
+        nodes = [n for leg in estimate.legs for n in leg.nodes]
         points = [n[:3] for n in nodes]
         import numpy as np  # noqa: PLC0415
 
@@ -92,10 +82,12 @@ def plan(
             f"{mission.name}: {doc['length_m']:.1f} m — rolled {doc['rolling_distance_m']:.1f} m, "
             f"flown {doc['flying_distance_m']:.1f} m, {doc['takeoffs']} take-off(s)"
         )
+        planning_s = sum(leg.planning_time_s for leg in estimate.legs)
         click.echo(
-            f"estimated energy {doc['estimated_energy_j'] / 1000:.1f} kJ "
-            f"({doc['estimated_energy_j'] / 3600:.2f} Wh), time {doc['estimated_time_s']:.0f} s; "
-            f"planned in {doc['planning_time_s'] * 1000:.0f} ms"
+            f"estimated energy {estimate.energy_j / 1000:.1f} kJ "
+            f"({estimate.energy_j / 3600:.2f} Wh), time {estimate.time_s:.0f} s "
+            f"(with {estimate.turn_rad:.1f} rad of turns on the spot); "
+            f"planned in {planning_s * 1000:.0f} ms"
         )
         click.echo(f"picture: {out}")
 

@@ -16,6 +16,7 @@ from rollocli.planning.global_planner import (
     local_goal,
     nearest_node_index,
     plan,
+    rolling_turn_rad,
 )
 from rollocli.planning.lattice import Lattice, LatticeOptions, Mobility
 from rollocli.planning.polynomial import FlatPolynomials, hermite_weights
@@ -54,4 +55,5 @@ __all__ = [
     "local_goal",
     "nearest_node_index",
     "plan",
+    "rolling_turn_rad",
 ]

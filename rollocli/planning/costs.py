@@ -74,6 +74,8 @@ class EnergyModel:
         rolling_speed_m_s, flying_speed_m_s: nominal speeds the planners use.
         climb_rate_m_s, descent_rate_m_s: take-off climb and landing descent rates.
         landed_hold_s: time the landing detector waits on the ground.
+        turn_rate_rad_s: mean yaw rate of a turn on the spot while rolling (the law's yaw steps
+            settle 45° in about 2 s; rolling yaw is slow, as the paper remarks).
     """
 
     rolling_power_w: float
@@ -83,6 +85,7 @@ class EnergyModel:
     climb_rate_m_s: float = 0.5
     descent_rate_m_s: float = 0.3
     landed_hold_s: float = 1.0
+    turn_rate_rad_s: float = 0.4
 
     @classmethod
     def from_profile(
@@ -116,6 +119,14 @@ class EnergyModel:
     def flying_j_per_m(self) -> float:
         """Energy per metre flown, P_fly / v_fly."""
         return self.flying_power_w / self.flying_speed_m_s
+
+    def turn_j(self, angle_rad: float) -> float:
+        """Energy of turning on the spot by ``angle_rad`` while rolling."""
+        return self.rolling_power_w * self.turn_s(angle_rad)
+
+    def turn_s(self, angle_rad: float) -> float:
+        """Duration of that turn."""
+        return abs(angle_rad) / self.turn_rate_rad_s
 
     def takeoff_j(self, climb_m: float) -> float:
         """Energy of a take-off that climbs ``climb_m`` (hover power over the climb time)."""

@@ -35,6 +35,7 @@ __all__ = [
     "local_goal",
     "nearest_node_index",
     "plan",
+    "rolling_turn_rad",
 ]
 
 INF = math.inf
@@ -398,6 +399,36 @@ def _path(lattice: Lattice, ids: list[int], cost: float, expanded: int, dt: floa
         cost_j=cost,
         expanded=expanded,
     )
+
+
+def rolling_turn_rad(
+    nodes: list[tuple[float, float, float, Mode]], chord: int = 3, least_deg: float = 20.0
+) -> float:
+    """Sum of the heading changes the rolling stretches of a path need, radians.
+
+    Headings are taken over chords of ``chord`` nodes (0.6 m on the default lattice) so that the
+    lattice's 45° zig-zags, which the vehicle smooths, are not counted; changes under
+    ``least_deg`` are ignored for the same reason. A stretch starts after every landing.
+    """
+    total = 0.0
+    stretch: list[tuple[float, float]] = []
+
+    def close(points: list[tuple[float, float]]) -> float:
+        if len(points) <= chord:
+            return 0.0
+        pts = np.array(points[::chord] + ([points[-1]] if (len(points) - 1) % chord else []))
+        seg = np.diff(pts, axis=0)
+        heading = np.arctan2(seg[:, 1], seg[:, 0])
+        turns = np.abs((np.diff(heading) + math.pi) % (2 * math.pi) - math.pi)
+        return float(np.sum(turns[turns > math.radians(least_deg)]))
+
+    for x, y, _, mode in nodes:
+        if mode is Mode.ROLLING:
+            stretch.append((x, y))
+        else:
+            total += close(stretch)
+            stretch = []
+    return total + close(stretch)
 
 
 # ---------------------------------------------------------------------- following

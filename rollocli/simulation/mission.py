@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from rollocli.autonomy.pipeline import Autonomy, AutonomyOptions, Outcome, plan_mission
+from rollocli.autonomy.pipeline import Autonomy, AutonomyOptions, Outcome, estimate_mission
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.errors import RolloError
 from rollocli.simulation.session import SimSession
@@ -122,9 +122,7 @@ def run_mission(
     Stops on the last goal reached, the first collision, or the mission's time limit.
     """
     try:
-        predicted: float | None = sum(
-            leg.estimated_energy_j for leg in plan_mission(mission, profile, boxes_known=False)
-        )
+        predicted: float | None = estimate_mission(mission, profile, boxes_known=False).energy_j
     except RolloError:
         predicted = None
     x, y, z = mission.start_p_world_m
