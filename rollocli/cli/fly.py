@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shlex
 import sys
 import time
@@ -68,6 +69,14 @@ HOP_HOLD_S = 5.0
     show_default=True,
     help="Seconds to wait for the autopilot's heartbeat.",
 )
+@click.option(
+    "--param",
+    "params",
+    multiple=True,
+    metavar="NAME=VALUE",
+    help="Set an autopilot parameter before the pre-flight check (repeatable), e.g. "
+    "COM_OBL_RC_ACT=4. Not in a dry run.",
+)
 @json_option
 def fly(
     mission_name: str,
@@ -79,6 +88,7 @@ def fly(
     dry_run: bool,
     signing_key: Path | None,
     timeout_s: float,
+    params: tuple[str, ...],
     as_json: bool,
 ) -> None:
     """Fly MISSION on a Pixhawk (PX4 OFFBOARD or ArduPilot GUIDED) with rollo's autonomy.
@@ -104,6 +114,7 @@ def fly(
             dry_run=dry_run,
             signing_key=signing_key,
             timeout_s=timeout_s,
+            params=params,
             as_json=as_json,
         )
 
@@ -124,6 +135,7 @@ def _fly(
     dry_run: bool,
     signing_key: Path | None,
     timeout_s: float,
+    params: tuple[str, ...] = (),
     as_json: bool,
 ) -> int:
     from rollocli.config import Mobility, load_mission, load_profile, resolve  # noqa: PLC0415
@@ -142,10 +154,17 @@ def _fly(
     profile = load_profile(profile_name)
     mission = load_mission(mission_name)
     key = None if signing_key is None else load_signing_key(signing_key)
+    settings = [_parse_param(text) for text in params]
     link = Link.connect(
         url, autopilot=autopilot, timeout_s=timeout_s, signing_key=key, dry_run=dry_run
     )
     try:
+        for name, value in settings:
+            if dry_run:
+                continue
+            if not link.set_param(name, value):
+                msg = f"the autopilot did not take {name}={value:g}"
+                raise LinkError(msg)
         time.sleep(0.5)  # let the requested streams arrive
         start = mission.start_p_world_m
         report = run_preflight(
@@ -217,6 +236,18 @@ def _fly(
         link.close()
 
 
+def _parse_param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        number = float(value)
+    except ValueError:
+        number = float("nan")
+    if not sep or not name.strip() or math.isnan(number):
+        msg = f"--param expects NAME=NUMBER, got {text!r}"
+        raise UsageError(msg)
+    return name.strip().upper(), number
+
+
 def _confirm(mode: str) -> None:
     if not sys.stdin.isatty():
         msg = "refusing to arm: no terminal to ask on (pass --yes to arm without asking)"
@@ -268,7 +299,24 @@ def _hop(session: FlightSession, profile: Profile, recorder: Recorder) -> None:
         want = Mode.FLYING if flying else Mode.ROLLING
         return MotionSetpoint.hold(t_s, hold_p if flying else first.p_world_m, want)
 
-    loop = ControlLoop(session, controller, source, recorder)
+    from rollocli.recording import TOPIC_STATE_ESTIMATE  # noqa: PLC0415
+
+    last_battery_t = [-1.0]
+
+    def telemetry(t_s: float) -> None:
+        # What `rollo analyse` needs besides the set-points and modes: estimate and power.
+        est = session.estimate()
+        if est is not None:
+            recorder.state(TOPIC_STATE_ESTIMATE, t_s, est)
+        bat = session.battery()
+        if bat is not None and bat.t_s != last_battery_t[0]:
+            last_battery_t[0] = bat.t_s
+            recorder.battery(t_s, bat.voltage_v, bat.current_a, bat.power_w, bat.remaining)
+        for reading, write in ((session.height_down(), recorder.height_down),):
+            if reading is not None:
+                write(reading)
+
+    loop = ControlLoop(session, controller, source, recorder, on_cycle=telemetry)
     period = 1.0 / profile.rates.controller_hz
     next_t = time.monotonic()
     while session.active:

@@ -992,13 +992,24 @@ class Link(Vehicle):
         with self._lock:
             return {n: self._params[n][0] if n in self._params else None for n in wanted}
 
-    def set_param(
-        self, name: str, value: float, *, param_type: int = Mav.MAV_PARAM_TYPE_REAL32
-    ) -> bool:
-        """Set a parameter (PARAM_SET) and check the autopilot's PARAM_VALUE echo."""
+    def set_param(self, name: str, value: float, *, param_type: int | None = None) -> bool:
+        """Set a parameter (PARAM_SET) and check the autopilot's PARAM_VALUE echo.
+
+        Args:
+            param_type: MAV_PARAM_TYPE; None reads the parameter first to learn it.
+
+        Raises:
+            LinkError: the autopilot has no such parameter (``param_type`` None only).
+        """
         if self.dry_run:
             self._shadow("command", f"set {name} = {value:g}")
             return False
+        if param_type is None:
+            if self.read_params([name]).get(name) is None:
+                msg = f"the autopilot has no parameter {name}"
+                raise LinkError(msg)
+            with self._lock:
+                param_type = self._params[name][1]
         encoded = encode_param_value(self.autopilot, value, param_type)
         system, component = self.target
         with self._lock:

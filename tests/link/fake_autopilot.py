@@ -104,6 +104,7 @@ class FakeAutopilot:
         self.sock.setblocking(False)
         self.port = self.sock.getsockname()[1]
         self.peer: tuple[str, int] | None = None
+        self._serve = target_port is None
         if target_port is not None:
             self.peer = ("127.0.0.1", target_port)
         self._out = _Writer(self)
@@ -212,8 +213,8 @@ class FakeAutopilot:
                 data, addr = self.sock.recvfrom(65535)
             except BlockingIOError:
                 return
-            if self.peer is None:
-                self.peer = addr
+            if self._serve:
+                self.peer = addr  # answer whoever spoke last (a new link replaces an old one)
             for msg in self.mav.parse_buffer(data) or []:
                 if msg.get_type() != "BAD_DATA":
                     self._handle(msg)

@@ -120,3 +120,20 @@ def test_help_in_a_real_process() -> None:
     )
     assert "--connect URL" in run_.stdout
     assert "--dry-run" in run_.stdout
+
+
+def test_a_bad_param_setting_is_a_usage_error() -> None:
+    code, _, err = run("--connect", "udpin:127.0.0.1:9", "--param", "COM_OBL_RC_ACT")
+    assert code == 2
+    assert err == "error: --param expects NAME=NUMBER, got 'COM_OBL_RC_ACT'\n"
+
+
+def test_params_are_set_before_the_pre_flight(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(
+        position_ned_m=START_NED, params={"COM_OBL_RC_ACT": (0, mav2.MAV_PARAM_TYPE_INT32)}
+    )
+    out_args = ["--connect", fake.url, "--out", str(tmp_path / "p.mcap")]
+    code, out, _ = run(*out_args, "--yes", "--param", "com_obl_rc_act=5")
+    assert code == 0, out
+    assert fake.params["COM_OBL_RC_ACT"] == (5, mav2.MAV_PARAM_TYPE_INT32)
+    assert "OK    COM_OBL_RC_ACT    5 (Hold)" in out
