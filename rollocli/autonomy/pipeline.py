@@ -21,6 +21,7 @@ from rollocli.control import HybridController, MotionSetpoint
 from rollocli.geometry import d_s1, yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
+    C_COLLISION,
     EnergyModel,
     GlobalPlannerOptions,
     HybridPath,
@@ -432,6 +433,21 @@ class Autonomy:
             support=support,
             horizon_m=horizon,
         )
+        # In tight places every 1 m primitive ends near a wall: try shorter ones before giving up.
+        while lp.cost[lp.best] >= C_COLLISION and horizon > 0.35:
+            horizon /= 2.0
+            shorter = self.local_planner.select(
+                p,
+                est.v_world_m_s,
+                yaw,
+                plan_mode,
+                lg.point_m,
+                obstacles=obstacles,
+                support=support,
+                horizon_m=horizon,
+            )
+            if shorter.cost[shorter.best] < lp.cost[lp.best]:
+                lp = shorter
         self.progress.local_plan = lp
         self._setpoint = self._follow(t_s, p, lp, lg.point_m, plan_mode, yaw)
         if self.recorder is not None:
@@ -449,8 +465,8 @@ class Autonomy:
         """Turn the chosen primitive into the controller's set-point.
 
         The set-point follows the chosen primitive's direction (towards its end point, where the
-        primitive means to go; its collision-free course is what its query points scored), at
-        the nominal speed and slowing down within 0.5 m of the local goal:
+        primitive means to go; its course is what the query points scored), at the nominal speed,
+        slowing down within 0.5 m of the local goal:
 
         * rolling: a carrot ``L = v / pos_k_p`` ahead with no feed-forward and no heading, so the
           paper's law steers ψ^d = atan2(e_y, e_x) onto the primitive and ^r v_x^d = v;

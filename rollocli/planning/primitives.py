@@ -82,6 +82,9 @@ class LocalPlannerOptions:
         setpoint_ahead_s: the set-point is taken this long after the primitive's start.
         max_step_m: step height the wheels climb; lower points are support when rolling.
         include_stop: add the primitive that brakes to rest where the vehicle is.
+        margin_m: added to the vehicle's radius (0 by default: in the paper's 1.2 m corridors
+            the 0.39 m radius leaves 0.21 m each side, and the mapped wall faces come up to half
+            a voxel nearer; 0.05 m closes them).
     """
 
     horizon_m: float = 1.0
@@ -96,6 +99,7 @@ class LocalPlannerOptions:
     setpoint_ahead_s: float = 0.3
     max_step_m: float = 0.1
     include_stop: bool = True
+    margin_m: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -223,8 +227,8 @@ class LocalPlanner:
     def radius_m(self, mode: Mode) -> float:
         """Collision radius of the vehicle in a mode."""
         if mode is Mode.ROLLING:
-            return self.envelope.rolling_radius_m
-        return self.envelope.flying_radius_m
+            return self.envelope.rolling_radius_m + self.options.margin_m
+        return self.envelope.flying_radius_m + self.options.margin_m
 
     def crop_radius_m(self) -> float:
         """Obstacle points farther than this from the vehicle cannot change any cost."""

@@ -72,11 +72,19 @@ def test_point_at_0_1_m_is_a_collision(planner: LocalPlanner) -> None:
     assert_allclose(goal, W_G * 2.0)
 
 
-def test_point_at_0_4_m_is_near_collision(planner: LocalPlanner) -> None:
-    collision, goal, d, _ = _straight_primitive_cost(planner, 0.4)
-    assert_allclose(d, 0.4, atol=1e-12)
-    assert_allclose(collision, 100.0 * W_G - 0.4)
+def test_point_at_0_45_m_is_near_collision(planner: LocalPlanner) -> None:
+    # Vehicle radius 0.39 m (the propeller tips; margin 0 by default) < 0.45 m < the 0.5 m buffer.
+    assert planner.radius_m(Mode.ROLLING) == pytest.approx(0.3895)
+    collision, goal, d, _ = _straight_primitive_cost(planner, 0.45)
+    assert_allclose(d, 0.45, atol=1e-12)
+    assert_allclose(collision, 100.0 * W_G - 0.45)
     assert_allclose(goal, W_G * 2.0)
+
+
+def test_point_inside_the_radius_is_a_collision(planner: LocalPlanner) -> None:
+    collision, _, d, _ = _straight_primitive_cost(planner, 0.38)
+    assert_allclose(d, 0.38, atol=1e-12)
+    assert collision == C_COLLISION
 
 
 def test_no_point_leaves_the_goal_cost_only(planner: LocalPlanner) -> None:
