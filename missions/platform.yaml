@@ -24,4 +24,4 @@ world:
 
 start: {x_m: 1.0, y_m: 2.0, yaw_deg: 0.0}
 goals:
-  - {x_m: 6.5, y_m: 2.0, z_m: 0.5}
+  - {x_m: 6.2, y_m: 2.0, z_m: 0.5}

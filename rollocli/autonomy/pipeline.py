@@ -53,6 +53,10 @@ __all__ = [
 
 _TURN_ON_SPOT_RAD = math.radians(25.0)
 
+#: Step height the wheels roll over: one 0.1 m voxel of lidar noise on a platform top must not
+#: read as a wall.
+SUPPORT_STEP_M = 0.15
+
 #: The paper's speed for both modes (its power Table and its energy experiments).
 NOMINAL_SPEED_M_S = 0.3
 #: Horizontal speed of a hybrid run's hops over obstacles.
@@ -141,7 +145,7 @@ def plan_mission(mission: Mission, profile: Profile, boxes_known: bool = True) -
     envelope = VehicleEnvelope.from_profile(profile)
     boxes = mission.boxes() if boxes_known else mission.prior_boxes()
     grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1)
-    view = MapView.build(grid, envelope.rolling_radius_m, envelope.rolling_height_m)
+    view = MapView.build(grid, envelope.rolling_radius_m, envelope.rolling_height_m, SUPPORT_STEP_M)
     x, y, z = mission.start_p_world_m
     start = np.array([x, y, z + profile.wheels.radius_m])
     mode = Mode.FLYING if mission.mobility is Mobility.FLY_ONLY else Mode.ROLLING
@@ -332,7 +336,10 @@ class Autonomy:
         if mode in (Mode.TAKING_OFF, Mode.LANDING):
             return  # replan once the transition is over
         view = MapView.build(
-            self.mapper.global_map, self.envelope.rolling_radius_m, self.envelope.rolling_height_m
+            self.mapper.global_map,
+            self.envelope.rolling_radius_m,
+            self.envelope.rolling_height_m,
+            SUPPORT_STEP_M,
         )
         self._view = view
         try:

@@ -188,7 +188,14 @@ class Lattice:
             col = view.distance_m[ii, jj, :].astype(float)  # (na, nb, nz)
             kk = np.arange(nz)
             target_k = k_layer[first]
-            between = (kk[None, None, :] > k_ground[..., None]) & (
+            # The column is checked from a vehicle radius above the surface: lower voxels are
+            # that close to the surface itself (a platform top is in the distance field, the
+            # floor is not), and the ground node's own feasibility covers the axle height.
+            k_start = np.floor(
+                (surface + envelope.rolling_radius_m - m.origin_m[2]) / res + 1e-6
+            ).astype(np.intp)
+            k_start = np.maximum(k_start, k_ground)
+            between = (kk[None, None, :] > k_start[..., None]) & (
                 kk[None, None, :] <= target_k[..., None]
             )
             col_min = np.where(between, col, INF).min(axis=2)

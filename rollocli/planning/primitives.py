@@ -117,6 +117,7 @@ class ObstaclePoints:
         center_m: ArrayLike | None = None,
         crop_radius_m: float | None = None,
         min_z_m: float | None = None,
+        max_z_m: float | None = None,
     ) -> ObstaclePoints:
         """Stack the point cloud and the map's voxels, crop them, and build the tree.
 
@@ -126,6 +127,7 @@ class ObstaclePoints:
             center_m: (3,) crop centre (the vehicle); with ``crop_radius_m``.
             crop_radius_m: drop points farther than this from ``center_m`` (cheaper tree).
             min_z_m: drop points at or below this height (the support under a rolling vehicle).
+            max_z_m: drop points at or above this height (what a rolling vehicle passes under).
         """
         pts = np.asarray(cloud_m, dtype=float).reshape(-1, 3)
         if voxels_m is not None:
@@ -136,6 +138,8 @@ class ObstaclePoints:
             keep &= np.einsum("ij,ij->i", d, d) <= crop_radius_m * crop_radius_m
         if min_z_m is not None:
             keep &= pts[:, 2] > min_z_m
+        if max_z_m is not None:
+            keep &= pts[:, 2] < max_z_m
         pts = pts[keep]
         if pts.shape[0] == 0:
             return cls(pts, None)
@@ -255,9 +259,12 @@ class LocalPlanner:
         """
         p = np.asarray(p_m, dtype=float).reshape(3)
         cloud = np.asarray(cloud_m, dtype=float).reshape(-1, 3)
-        min_z = None
+        min_z = max_z = None
         if mode is Mode.ROLLING:
             min_z = p[2] - self.envelope.wheel_radius_m + self.options.max_step_m
+            # On the ground the vehicle is a squat cylinder, not a sphere: it passes under
+            # anything above its wheel tops (plus the step it may roll up), e.g. a low roof.
+            max_z = p[2] + self.envelope.wheel_radius_m + self.options.max_step_m
         crop = self.crop_radius_m()
         voxels = None
         if local_map is not None:
@@ -270,7 +277,7 @@ class LocalPlanner:
                 vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
                 ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
                 voxels = voxels[~np.isin(vkey, ckey)]
-        return ObstaclePoints.build(cloud, voxels, p, crop, min_z)
+        return ObstaclePoints.build(cloud, voxels, p, crop, min_z, max_z)
 
     def primitives(
         self,

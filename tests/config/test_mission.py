@@ -254,7 +254,7 @@ def test_dead_end_hides_one_wall_from_the_prior_map(tmp_path: Path) -> None:
 
 def test_platform_goal_is_on_the_platform_and_forces_hybrid() -> None:
     mission = load_mission("platform")
-    assert mission.waypoints() == [(6.5, 2.0, 0.5)]
+    assert mission.waypoints() == [(6.2, 2.0, 0.5)]
     for mobility in ("roll-only", "fly-only"):
         with pytest.raises(ConfigError) as info:
             load_mission("platform", mobility=mobility).check_against(PROFILE)
