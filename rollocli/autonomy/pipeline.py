@@ -94,7 +94,7 @@ class AutonomyOptions:
     map_rate_hz: float = 10.0
     global_rate_hz: float = 2.0
     local_rate_hz: float = 10.0
-    nodes_ahead: int = 5
+    nodes_ahead: int = 3
     transition_distance_m: float = 0.25
     landing_distance_m: float = 0.08
     no_path_timeout_s: float = 10.0
