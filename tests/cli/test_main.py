@@ -17,7 +17,9 @@ def test_help_lists_the_five_jobs_in_order() -> None:
     names = [
         line.split()[0] for line in result.output.split("Commands:")[1].splitlines() if line.strip()
     ]
-    assert names == ["plan", "sim", "fly", "analyse", "tune"]
+    # The five jobs first, in the product's order; `sitl` (the plant as a MAVLink vehicle) after.
+    assert names[:5] == ["plan", "sim", "fly", "analyse", "tune"]
+    assert names[5:] == ["sitl"]
 
 
 def test_unbuilt_commands_exit_2_with_one_line() -> None:

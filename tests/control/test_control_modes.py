@@ -7,14 +7,29 @@ import math
 
 import numpy as np
 import pytest
-from control_support import DT_S, profile, state
+from control_support import DT_S, state
+from control_support import profile as bundled_profile
 from numpy.testing import assert_allclose
 
+from rollocli.config import Profile
 from rollocli.control import HybridController, ModeManager, MotionSetpoint
 from rollocli.control.flying import FlyingTerms
 from rollocli.control.rolling import RollingTerms
 from rollocli.errors import UsageError
 from rollocli.vehicle import ControlProfile, Mode
+
+
+def profile() -> Profile:
+    """The bundled profile with the take-off/landing rates these hand values were worked for.
+
+    Climb 0.5 m/s and descent 0.3 m/s (the bundled profile hops quicker; the logic is the same).
+    """
+    base = bundled_profile()
+    mode = dataclasses.replace(
+        base.controller.mode, takeoff_climb_rate_m_s=0.5, landing_descent_rate_m_s=0.3
+    )
+    return dataclasses.replace(base, controller=dataclasses.replace(base.controller, mode=mode))
+
 
 GROUND_Z = 0.2  # axle height on the 0.2 m wheels
 ON_GROUND = 0.2  # clearance reading on the wheels
