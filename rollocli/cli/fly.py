@@ -20,10 +20,7 @@ if TYPE_CHECKING:
     from rollocli.link import FlightSession, Supervisor
     from rollocli.recording import Recorder
 
-__all__ = ["HOP_HOLD_S", "fly"]
-
-#: How long the stand-in mission (until the autonomy's ``run_mission`` exists) holds in the air.
-HOP_HOLD_S = 5.0
+__all__ = ["fly"]
 
 
 @click.command()
@@ -264,64 +261,8 @@ def _run(
     recorder: Recorder,
     supervisor: Supervisor,
 ) -> str:
-    """Hand over to the autonomy's ``run_mission`` if it exists, else a take-off/hold/land."""
-    import importlib  # noqa: PLC0415
+    """Run the autonomy — the pipeline ``rollo sim`` runs — on the flight session."""
+    from rollocli.autonomy import run_mission  # noqa: PLC0415
 
-    run_mission = getattr(importlib.import_module("rollocli.autonomy"), "run_mission", None)
-    if run_mission is None:
-        _hop(session, profile, recorder)
-        return "take-off, hold and land (rollocli.autonomy.run_mission is not built yet)"
-    run_mission(session, mission, profile, recorder, supervisor)
-    return "rollocli.autonomy.run_mission"
-
-
-def _hop(session: FlightSession, profile: Profile, recorder: Recorder) -> None:
-    """Take off where the vehicle is, hold :data:`HOP_HOLD_S` at 1 m, land (hybrid controller)."""
-    import numpy as np  # noqa: PLC0415
-
-    from rollocli.autonomy import ControlLoop  # noqa: PLC0415
-    from rollocli.control import HybridController, MotionSetpoint  # noqa: PLC0415
-    from rollocli.vehicle import Mode, StateEstimate  # noqa: PLC0415
-
-    controller = HybridController(profile, Mode.ROLLING)
-    first = session.estimate()
-    if first is None:
-        msg = "no estimate from the autopilot"
-        raise LinkError(msg)
-    hold_p = np.array([first.p_world_m[0], first.p_world_m[1], 1.0])
-    t0 = session.time_s()
-    state = {"landing": False}
-
-    def source(t_s: float, estimate: StateEstimate, mode: Mode) -> MotionSetpoint:
-        flying = t_s - t0 < HOP_HOLD_S
-        if not flying:
-            state["landing"] = True
-        want = Mode.FLYING if flying else Mode.ROLLING
-        return MotionSetpoint.hold(t_s, hold_p if flying else first.p_world_m, want)
-
-    from rollocli.recording import TOPIC_STATE_ESTIMATE  # noqa: PLC0415
-
-    last_battery_t = [-1.0]
-
-    def telemetry(t_s: float) -> None:
-        # What `rollo analyse` needs besides the set-points and modes: estimate and power.
-        est = session.estimate()
-        if est is not None:
-            recorder.state(TOPIC_STATE_ESTIMATE, t_s, est)
-        bat = session.battery()
-        if bat is not None and bat.t_s != last_battery_t[0]:
-            last_battery_t[0] = bat.t_s
-            recorder.battery(t_s, bat.voltage_v, bat.current_a, bat.power_w, bat.remaining)
-        for reading, write in ((session.height_down(), recorder.height_down),):
-            if reading is not None:
-                write(reading)
-
-    loop = ControlLoop(session, controller, source, recorder, on_cycle=telemetry)
-    period = 1.0 / profile.rates.controller_hz
-    next_t = time.monotonic()
-    while session.active:
-        loop(session.time_s())
-        if state["landing"] and controller.mode is Mode.ROLLING:
-            break
-        next_t += period
-        time.sleep(max(0.0, next_t - time.monotonic()))
+    outcome = run_mission(session, mission, profile, recorder, supervisor)
+    return f"rollocli.autonomy.run_mission: {outcome.value}"

@@ -13,22 +13,39 @@ from click.testing import CliRunner
 from fake_autopilot import FakeAutopilot
 from pymavlink.dialects.v20 import ardupilotmega as mav2
 
-import rollocli.cli.fly as fly_module
 from rollocli.cli.main import cli
 from rollocli.recording import TOPIC_ATTITUDE_SETPOINT, TOPIC_EVENTS, read_run
 
 Factory = Callable[..., FakeAutopilot]
-START_NED = (0.6, 0.6, -0.2)  # test_course starts at ENU (0.6, 0.6): the same in NED
+START_NED = (0.6, 0.6, -0.2)  # the mission starts at ENU (0.6, 0.6): the same in NED
 
 
-def run(*args: str) -> tuple[int, str, str]:
-    result = CliRunner().invoke(cli, ["fly", "test_course", *args])
-    return result.exit_code, result.stdout, result.stderr
+#: The fake autopilot has no physics: a mission that starts where it says the vehicle is and
+#: ends on its 2 s time limit exercises connect, pre-flight, arming, the autonomy's set-points,
+#: landing and disarming quickly.
+SHORT_MISSION = """\
+schema: rollo.mission/1
+name: short
+description: two seconds on the fake autopilot
+known_map: true
+time_limit_s: 2.0
+world: {x_m: [-1.0, 4.0], y_m: [-1.0, 2.0], height_m: 3.0}
+start: {x_m: 0.6, y_m: 0.6, yaw_deg: 0.0}
+goals: [{x_m: 2.5, y_m: 0.6}]
+"""
+MISSION: list[str] = []
 
 
 @pytest.fixture(autouse=True)
-def short_hop(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(fly_module, "HOP_HOLD_S", 0.3)
+def short_mission(tmp_path_factory: pytest.TempPathFactory) -> None:
+    path = tmp_path_factory.mktemp("missions") / "short.yaml"
+    path.write_text(SHORT_MISSION)
+    MISSION[:] = [str(path)]
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(cli, ["fly", MISSION[0], *args])
+    return result.exit_code, result.stdout, result.stderr
 
 
 def test_a_wrong_url_is_one_line_and_exit_2() -> None:

@@ -1,0 +1,99 @@
+"""``rollo fly`` end to end against the plant served as a MAVLink vehicle (real time, loopback).
+
+The same mission also runs in ``rollo sim``; both logs analysed with ``rollo analyse`` must give
+the same rolling energy (the same pipeline, controller and plant, with MAVLink in between).
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from rollocli.cli.main import cli
+from rollocli.config import load_mission, load_profile
+from rollocli.link.sitl import MavlinkPlant
+
+MISSION = """\
+schema: rollo.mission/1
+name: short_roll
+description: roll 1.6 m ahead on an open floor
+known_map: true
+time_limit_s: 25.0
+world: {x_m: [-1.0, 4.0], y_m: [-1.5, 1.5], height_m: 3.0}
+start: {x_m: 0.0, y_m: 0.0, yaw_deg: 0.0}
+goals: [{x_m: 1.6, y_m: 0.0}]
+"""
+
+PARAMS = {
+    "px4": ["COM_OBL_RC_ACT=4", "COM_DISARM_LAND=-1", "COM_DISARM_PRFLT=-1"],
+    "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5"],
+}
+
+
+def _free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _energy(log: Path) -> dict[str, object]:
+    result = CliRunner().invoke(cli, ["analyse", str(log), "--json"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert isinstance(doc, dict)
+    return doc
+
+
+@pytest.fixture(scope="module")
+def mission_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("fly") / "short_roll.yaml"
+    path.write_text(MISSION)
+    return path
+
+
+@pytest.fixture(scope="module")
+def sim_energy(mission_path: Path, tmp_path_factory: pytest.TempPathFactory) -> float:
+    log = tmp_path_factory.mktemp("sim") / "sim.mcap"
+    result = CliRunner().invoke(cli, ["sim", str(mission_path), "--out", str(log), "--json"])
+    assert result.exit_code == 0, result.output
+    rolling = _energy(log)["per_mode"]["rolling"]  # type: ignore[index]
+    return float(rolling["energy_j"])
+
+
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_fly_rolls_the_mission_like_sim(
+    autopilot: str, mission_path: Path, sim_energy: float, tmp_path: Path
+) -> None:
+    port = _free_udp_port()
+    mission = load_mission(mission_path)
+    profile = load_profile()
+    x, y, z = mission.start_p_world_m
+    plant = MavlinkPlant(
+        profile,
+        mission.boxes(),
+        url=f"udpout:127.0.0.1:{port}",
+        autopilot=autopilot,  # type: ignore[arg-type]
+        start_p_world_m=(x, y, z + profile.wheels.radius_m),
+        start_yaw_rad=mission.start_yaw_rad,
+    )
+    log = tmp_path / "fly.mcap"
+    args = ["fly", str(mission_path), "--connect", f"udpin:127.0.0.1:{port}"]
+    args += ["--autopilot", autopilot, "--yes", "--json", "--out", str(log)]
+    for p in PARAMS[autopilot]:
+        args += ["--param", p]
+    with plant:
+        plant.start()
+        result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["autonomy"] == "rollocli.autonomy.run_mission: goal_reached"
+    assert doc["phase"] == "done"
+    flown = _energy(log)
+    rolling = flown["per_mode"]["rolling"]  # type: ignore[index]
+    # The same stretch rolled through MAVLink costs what it costs in the simulation (±15 %).
+    assert float(rolling["energy_j"]) == pytest.approx(sim_energy, rel=0.15)
+    assert flown["per_mode"]["flying"]["time_s"] in (0.0, None)  # type: ignore[index]
