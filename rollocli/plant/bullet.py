@@ -25,13 +25,12 @@ def _flush_c_stdio() -> None:
 @contextlib.contextmanager
 def quiet_stdio() -> Iterator[None]:
     """Point file descriptors 1 and 2 at /dev/null for the duration, then restore them."""
-    fds: list[int] = []
+    # The C code writes to the process's descriptors 1 and 2 whatever sys.stdout is (click's
+    # test runner swaps in streams without a descriptor), so those are the ones to silence.
     for stream in (sys.stdout, sys.stderr):
-        try:
+        with contextlib.suppress(AttributeError, OSError, ValueError):
             stream.flush()
-            fds.append(stream.fileno())
-        except (AttributeError, OSError, ValueError):  # a captured stream without a descriptor
-            continue
+    fds = [1, 2]
     saved = [os.dup(fd) for fd in fds]
     try:
         with open(os.devnull, "wb") as null:
