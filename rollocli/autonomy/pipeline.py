@@ -430,20 +430,9 @@ class Autonomy:
         horizon = float(
             np.clip(np.linalg.norm(lg.point_m - p), 0.3, self.local_planner.options.horizon_m)
         )
-        lp = self.local_planner.select(
-            p,
-            est.v_world_m_s,
-            yaw,
-            plan_mode,
-            lg.point_m,
-            obstacles=obstacles,
-            support=support,
-            horizon_m=horizon,
-        )
-        # In tight places every 1 m primitive ends near a wall: try shorter ones before giving up.
-        while lp.cost[lp.best] >= C_COLLISION and horizon > 0.35:
-            horizon /= 2.0
-            shorter = self.local_planner.select(
+
+        def select(horizon_m: float) -> LocalPlan:
+            return self.local_planner.select(
                 p,
                 est.v_world_m_s,
                 yaw,
@@ -451,8 +440,14 @@ class Autonomy:
                 lg.point_m,
                 obstacles=obstacles,
                 support=support,
-                horizon_m=horizon,
+                horizon_m=horizon_m,
             )
+
+        lp = select(horizon)
+        # In tight places every 1 m primitive ends near a wall: try shorter ones before giving up.
+        while lp.cost[lp.best] >= C_COLLISION and horizon > 0.35:
+            horizon /= 2.0
+            shorter = select(horizon)
             if shorter.cost[shorter.best] < lp.cost[lp.best]:
                 lp = shorter
         self.progress.local_plan = lp

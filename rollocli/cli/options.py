@@ -6,7 +6,14 @@ import click
 
 from rollocli.config import DEFAULT_PROFILE
 
-__all__ = ["json_option", "out_option", "profile_option", "seed_option"]
+__all__ = [
+    "json_option",
+    "mobility_option",
+    "obstacles_option",
+    "out_option",
+    "profile_option",
+    "seed_option",
+]
 
 profile_option = click.option(
     "--profile",
@@ -29,3 +36,17 @@ seed_option = click.option(
 def out_option(default: str, help_text: str) -> object:
     """An ``--out`` option with a per-command default."""
     return click.option("--out", "out", default=default, show_default=True, help=help_text)
+
+
+obstacles_option = click.option(
+    "--obstacles/--no-obstacles",
+    default=None,
+    help="Removable obstacles in or out (default: the mission's).",
+)
+
+mobility_option = click.option(
+    "--mobility",
+    type=click.Choice(["hybrid", "roll-only", "fly-only"]),
+    default=None,
+    help="Override the mission's mobility.",
+)

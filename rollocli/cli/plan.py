@@ -8,7 +8,12 @@ from pathlib import Path
 import click
 
 from rollocli.cli.main import run_guarded
-from rollocli.cli.options import json_option, profile_option
+from rollocli.cli.options import (
+    json_option,
+    mobility_option,
+    obstacles_option,
+    profile_option,
+)
 
 __all__ = ["plan"]
 
@@ -23,15 +28,8 @@ __all__ = ["plan"]
     show_default=True,
     help="The picture: top and side views, rolling blue, flying red.",
 )
-@click.option(
-    "--obstacles/--no-obstacles", default=None, help="Removable obstacles in or out (mission's)."
-)
-@click.option(
-    "--mobility",
-    type=click.Choice(["hybrid", "roll-only", "fly-only"]),
-    default=None,
-    help="Override the mission's mobility.",
-)
+@obstacles_option
+@mobility_option
 @json_option
 def plan(
     mission_name: str,

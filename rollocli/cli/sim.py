@@ -12,7 +12,13 @@ from types import FrameType
 import click
 
 from rollocli.cli.main import run_guarded
-from rollocli.cli.options import json_option, profile_option, seed_option
+from rollocli.cli.options import (
+    json_option,
+    mobility_option,
+    obstacles_option,
+    profile_option,
+    seed_option,
+)
 
 __all__ = ["EXIT_CODES", "sim"]
 
@@ -36,15 +42,8 @@ def _sigterm(signum: int, frame: FrameType | None) -> None:
 )
 @seed_option
 @click.option("--gui", is_flag=True, help="Open pybullet's window (default: headless DIRECT).")
-@click.option(
-    "--obstacles/--no-obstacles", default=None, help="Removable obstacles in or out (mission's)."
-)
-@click.option(
-    "--mobility",
-    type=click.Choice(["hybrid", "roll-only", "fly-only"]),
-    default=None,
-    help="Override the mission's mobility.",
-)
+@obstacles_option
+@mobility_option
 @json_option
 def sim(
     mission_name: str,
