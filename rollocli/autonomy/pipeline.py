@@ -89,6 +89,7 @@ class AutonomyOptions:
         localization_timeout_s: flying without an estimate this long → land (paper: hold, then
             land; rolling simply stops).
         no_path_timeout_s: end the mission when A* finds no path for this long.
+        map_record_rate_hz: how often the accumulated map goes to the recording.
     """
 
     map_rate_hz: float = 10.0
@@ -98,6 +99,7 @@ class AutonomyOptions:
     transition_distance_m: float = 0.25
     landing_distance_m: float = 0.08
     no_path_timeout_s: float = 10.0
+    map_record_rate_hz: float = 1.0
     localization_timeout_s: float = 3.0
 
 
@@ -274,6 +276,8 @@ class Autonomy:
         scheduler.add("autonomy.map", o.map_rate_hz, self.map_step)
         scheduler.add("autonomy.global", o.global_rate_hz, self.global_step)
         scheduler.add("autonomy.local", o.local_rate_hz, self.local_step)
+        if self.recorder is not None:
+            scheduler.add("autonomy.record_map", o.map_record_rate_hz, self.record_map)
 
     @property
     def done(self) -> bool:
@@ -323,6 +327,15 @@ class Autonomy:
             est.p_world_m,
             est.q_wb_xyzw,
         )
+
+    def record_map(self, t_s: float) -> None:
+        """Write the accumulated map (``foxglove.VoxelGrid``: 0 unknown, 1 free, 255 occupied)."""
+        if self.recorder is None:
+            return
+        m = self.mapper.global_map
+        cells = np.where(m.observed, np.uint8(1), np.uint8(0)).astype(np.uint8)
+        cells[m.obstacle_mask()] = 255
+        self.recorder.voxel_grid(t_s, m.origin_m, m.resolution_m, cells)
 
     # --- global planning --------------------------------------------------------------------
 

@@ -65,6 +65,7 @@ def run_mission(
     scheduler.add("controller", rate, at(ControlLoop(vehicle, controller, autonomy, recorder)))
     if recorder is not None:
         scheduler.add("record", rate, at(_telemetry_recorder(vehicle, recorder)))
+        scheduler.add("record_map", o.map_record_rate_hz, at(autonomy.record_map))
 
     start = clock()
     limit_ticks = round(mission.time_limit_s * rate)

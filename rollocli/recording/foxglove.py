@@ -313,6 +313,43 @@ FOXGLOVE_SCHEMAS: dict[str, dict[str, Any]] = {
             },
         },
     ),
+    "foxglove.VoxelGrid": _top(
+        "foxglove.VoxelGrid",
+        "A 3D grid of data",
+        {
+            "timestamp": _time("Timestamp of grid"),
+            "frame_id": {"type": "string", "description": "Frame of reference"},
+            "pose": _pose("Origin of grid's corner relative to frame of reference"),
+            "row_count": {"type": "integer", "minimum": 0, "description": "Number of grid rows"},
+            "column_count": {
+                "type": "integer",
+                "minimum": 0,
+                "description": "Number of grid columns",
+            },
+            "cell_size": _xyz("foxglove.Vector3", "Size of single grid cell along x, y, z"),
+            "slice_stride": {
+                "type": "integer",
+                "minimum": 0,
+                "description": "Number of bytes between depth slices in data",
+            },
+            "row_stride": {
+                "type": "integer",
+                "minimum": 0,
+                "description": "Number of bytes between rows in data",
+            },
+            "cell_stride": {
+                "type": "integer",
+                "minimum": 0,
+                "description": "Number of bytes between cells within a row in data",
+            },
+            "fields": _array(_POINT_CLOUD_FIELD, "Fields in data"),
+            "data": {
+                "type": "string",
+                "contentEncoding": "base64",
+                "description": "Grid cell data, interpreted using fields, in depth-major order",
+            },
+        },
+    ),
     "foxglove.SceneUpdate": _top(
         "foxglove.SceneUpdate",
         "An update to the entities displayed in a 3D scene",
@@ -348,6 +385,36 @@ def time_of(t_ns: int) -> dict[str, int]:
     """Foxglove time ``{"sec", "nsec"}`` of a time in nanoseconds (non-negative)."""
     sec, nsec = divmod(int(t_ns), 1_000_000_000)
     return {"sec": sec, "nsec": nsec}
+
+
+def voxel_grid(
+    t_ns: int,
+    origin_m: ArrayLike,
+    resolution_m: float,
+    cells_xyz: NDArray[np.uint8],
+    field: str = "occupancy",
+) -> dict[str, Any]:
+    """Make a ``foxglove.VoxelGrid`` in ``map`` of a (nx, ny, nz) uint8 grid.
+
+    x runs along columns, y along rows, z along slices.
+
+    Foxglove's layout is depth-major: slice (z), then row (y), then column (x).
+    """
+    nx, ny, _ = cells_xyz.shape
+    data = np.ascontiguousarray(np.transpose(cells_xyz, (2, 1, 0)), dtype=np.uint8)
+    return {
+        "timestamp": time_of(t_ns),
+        "frame_id": FRAME_MAP,
+        "pose": _pose_of(origin_m, _IDENTITY),
+        "row_count": int(ny),
+        "column_count": int(nx),
+        "cell_size": {"x": resolution_m, "y": resolution_m, "z": resolution_m},
+        "slice_stride": int(nx * ny),
+        "row_stride": int(nx),
+        "cell_stride": 1,
+        "fields": [{"name": field, "offset": 0, "type": 1}],  # 1 = UINT8
+        "data": base64.b64encode(data.tobytes()).decode("ascii"),
+    }
 
 
 def _vector3(v: ArrayLike) -> dict[str, float]:

@@ -21,6 +21,7 @@ __all__ = [
     "TOPIC_HEIGHT_UP",
     "TOPIC_IMU",
     "TOPIC_LIDAR",
+    "TOPIC_MAP",
     "TOPIC_MODE",
     "TOPIC_MOTION_SETPOINT",
     "TOPIC_MOTORS",
@@ -52,6 +53,7 @@ TOPIC_TF = "/tf"
 TOPIC_POSE = "/rollo/pose"
 TOPIC_POSE_ESTIMATE = "/rollo/pose/estimate"
 TOPIC_LIDAR = "/rollo/lidar"
+TOPIC_MAP = "/rollo/map"
 TOPIC_SCENE = "/rollo/scene"
 
 _MODES = ["rolling", "taking_off", "flying", "landing"]

@@ -29,7 +29,7 @@ from typing import IO, Any
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from rollocli import __version__
 from rollocli.errors import RecordingError
@@ -46,6 +46,7 @@ from rollocli.recording.topics import (
     TOPIC_HEIGHT_UP,
     TOPIC_IMU,
     TOPIC_LIDAR,
+    TOPIC_MAP,
     TOPIC_MODE,
     TOPIC_MOTION_SETPOINT,
     TOPIC_MOTORS,
@@ -564,6 +565,25 @@ class Recorder:
             foxglove.pose_in_frame(
                 t_ns, foxglove.FRAME_MAP, estimate.p_world_m, estimate.q_wb_xyzw
             ),
+        )
+
+    def voxel_grid(
+        self, t_s: float, origin_m: ArrayLike, resolution_m: float, cells_xyz: NDArray[np.uint8]
+    ) -> None:
+        """Write ``/rollo/map``: an occupancy grid as ``foxglove.VoxelGrid`` in map.
+
+        Args:
+            t_s: time.
+            origin_m: (3,) world corner of cell (0, 0, 0).
+            resolution_m: cell size.
+            cells_xyz: (nx, ny, nz) uint8 values (rollo writes 0 unknown, 1 free, 255 occupied).
+        """
+        self._check_open()
+        self.json(
+            TOPIC_MAP,
+            "foxglove.VoxelGrid",
+            t_s,
+            foxglove.voxel_grid(_to_ns(t_s), origin_m, resolution_m, cells_xyz),
         )
 
     def lidar(self, cloud: PointCloud) -> None:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import base64
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -115,6 +117,20 @@ def test_sim_hops_an_obstacle_and_lands(tmp_path: Path) -> None:
     assert doc["collisions"] == 0
     assert doc["per_mode"]["flying"]["distance_m"] > 0.3
     assert doc["per_mode"]["rolling"]["distance_m"] > 1.0
+    # The map is recorded about once a second as a foxglove.VoxelGrid; the box is in it.
+    run = read_run(tmp_path / "hop.mcap", topics=["/rollo/map"])
+    maps = run.messages("/rollo/map")
+    assert len(maps) >= int(doc["time_s"]) - 1
+    grid = maps[-1]
+    cells = np.frombuffer(base64.b64decode(grid["data"]), dtype=np.uint8)
+    assert cells.size == grid["slice_stride"] * (cells.size // grid["slice_stride"])
+    assert grid["slice_stride"] == grid["row_count"] * grid["column_count"]
+    occupied = np.argwhere(cells.reshape(-1, grid["row_count"], grid["column_count"]) == 255)
+    res = grid["cell_size"]["x"]
+    x_m = grid["pose"]["position"]["x"] + (occupied[:, 2] + 0.5) * res
+    z_m = grid["pose"]["position"]["z"] + (occupied[:, 0] + 0.5) * res
+    in_box = (abs(x_m - 1.3) < 0.15) & (z_m < 0.45)
+    assert in_box.sum() > 10
 
 
 def test_sim_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
@@ -127,3 +143,27 @@ def test_sim_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
     assert out.stderr.strip().count("\n") == 0
     assert "mobility" in out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_sim_stops_while_localization_is_lost_then_goes_on(tmp_path: Path) -> None:
+    text = SHORT_HOP.format(mobility="hybrid", obstacles="false").replace(
+        "time_limit_s: 40.0",
+        "time_limit_s: 40.0\nlocalization_failures: [{start_s: 3.0, duration_s: 3.0}]",
+    )
+    mission = tmp_path / "lost.yaml"
+    mission.write_text(text)
+    log = tmp_path / "lost.mcap"
+    result = CliRunner().invoke(cli, ["sim", str(mission), "--out", str(log), "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout)["outcome"] == "goal_reached"
+    run = read_run(log, topics=["/rollo/events", "/rollo/state/truth", "/rollo/state/estimate"])
+    texts = [e["text"] for e in run.messages("/rollo/events")]
+    assert any("localization lost" in t for t in texts)
+    assert any("localization back" in t for t in texts)
+    est = run.channel("/rollo/state/estimate")
+    assert not est["valid"][(est["t_s"] > 3.5) & (est["t_s"] < 5.5)].any()
+    truth = run.channel("/rollo/state/truth")
+    # Rolling stops without an estimate: it moves under 10 cm in the last 1.5 s of the outage.
+    lost = (truth["t_s"] > 4.5) & (truth["t_s"] < 6.0)
+    moved = np.linalg.norm(truth["p_world_m"][lost][-1] - truth["p_world_m"][lost][0])
+    assert moved < 0.10
