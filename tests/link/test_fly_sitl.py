@@ -94,6 +94,8 @@ def test_fly_rolls_the_mission_like_sim(
     assert doc["phase"] == "done"
     flown = _energy(log)
     rolling = flown["per_mode"]["rolling"]  # type: ignore[index]
-    # The same stretch rolled through MAVLink costs what it costs in the simulation (±15 %).
-    assert float(rolling["energy_j"]) == pytest.approx(sim_energy, rel=0.15)
+    # The same stretch rolled through MAVLink costs what it costs in the simulation. This 1.6 m
+    # roll (~5 s) is mostly start and stop, whose timing follows the wall clock here, so ±25 %;
+    # bench/fly_test_course.py checks the whole test course against 15 %.
+    assert float(rolling["energy_j"]) == pytest.approx(sim_energy, rel=0.25)
     assert flown["per_mode"]["flying"]["time_s"] in (0.0, None)  # type: ignore[index]
