@@ -264,6 +264,7 @@ class Autonomy:
         self._lost_since_s: float | None = None
         self._view: MapView | None = None
         self._no_path_since_s: float | None = None
+        self._last_drawn_s = -math.inf
         self._fly_only = mission.mobility is Mobility.FLY_ONLY
         if recorder is not None:
             _register_schemas(recorder)
@@ -466,7 +467,11 @@ class Autonomy:
         self.progress.local_plan = lp
         self._setpoint = self._follow(t_s, p, lp, lg.point_m, plan_mode, yaw)
         if self.recorder is not None:
-            _record_local(self.recorder, t_s, lp, lg.point_m, lg.mode)
+            # The primitives are drawn at 2 Hz: at the planning rate they would fill the log.
+            draw = t_s - self._last_drawn_s >= 0.5 - 1e-9
+            if draw:
+                self._last_drawn_s = t_s
+            _record_local(self.recorder, t_s, lp, lg.point_m, lg.mode, draw=draw)
 
     def _follow(
         self,
@@ -620,10 +625,21 @@ def _record_path(recorder: Recorder, t_s: float, path: HybridPath) -> None:
             "planning_time_s": path.planning_time_s,
         },
     )
+    recorder.plan_scene(
+        t_s,
+        path_m=path.points_m(),
+        path_flying=[m is not Mode.ROLLING for *_, m in path.nodes],
+    )
 
 
 def _record_local(
-    recorder: Recorder, t_s: float, lp: LocalPlan, goal_m: NDArray[np.float64], goal_mode: Mode
+    recorder: Recorder,
+    t_s: float,
+    lp: LocalPlan,
+    goal_m: NDArray[np.float64],
+    goal_mode: Mode,
+    *,
+    draw: bool = True,
 ) -> None:
     cost = np.minimum(lp.cost, 1e6)
     recorder.json(
@@ -639,4 +655,18 @@ def _record_local(
             "cost": np.round(cost, 2).tolist(),
             "best": lp.best,
         },
+    )
+    if not draw:
+        return
+    kind = np.where(
+        lp.collision_cost >= C_COLLISION,
+        "collision",
+        np.where(lp.collision_cost > 0, "near", "free"),
+    )
+    recorder.plan_scene(
+        t_s,
+        primitives_m=lp.query_m,
+        primitive_kind=[str(k) for k in kind],
+        best=lp.best,
+        goal_m=goal_m,
     )

@@ -603,6 +603,92 @@ def world_entity(t_ns: int, boxes: Sequence[Box]) -> dict[str, Any]:
     }
 
 
+_ROLLING_BLUE = (0.1, 0.35, 0.95, 1.0)
+_FLYING_RED = (0.9, 0.15, 0.15, 1.0)
+
+
+def path_entity(t_ns: int, points_m: ArrayLike, flying: Sequence[bool]) -> dict[str, Any]:
+    """Build the global path as a line strip in map: rolling blue, flying red (the paper's)."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    colors = [_rgba(*(_FLYING_RED if f else _ROLLING_BLUE)) for f in flying]
+    return {
+        "timestamp": time_of(t_ns),
+        "frame_id": FRAME_MAP,
+        "id": "global_path",
+        "lifetime": _ZERO_DURATION,
+        "frame_locked": False,
+        "metadata": [],
+        "lines": [
+            {
+                "type": 0,  # LINE_STRIP
+                "pose": _pose_of((0.0, 0.0, 0.0), _IDENTITY),
+                "thickness": 0.04,
+                "scale_invariant": False,
+                "points": [_vector3(p) for p in pts],
+                "color": _rgba(*_ROLLING_BLUE),
+                "colors": colors,
+                "indices": [],
+            }
+        ],
+    }
+
+
+def primitives_entity(
+    t_ns: int,
+    curves_m: ArrayLike,
+    kind: Sequence[str],
+    best: int,
+    goal_m: ArrayLike,
+) -> dict[str, Any]:
+    """Build the local planner's primitives and local goal in map, coloured as the paper's figure.
+
+    Args:
+        t_ns: time.
+        curves_m: (P, Q, 3) points along each primitive.
+        kind: per primitive ``collision`` (red), ``near`` (dark red) or ``free`` (dark green);
+            the best one is bright green.
+        best: index of the chosen primitive.
+        goal_m: (3,) the local goal (a pink sphere).
+    """
+    curves = np.asarray(curves_m, dtype=float)
+    palette = {
+        "collision": (0.95, 0.1, 0.1, 0.5),
+        "near": (0.5, 0.05, 0.05, 0.6),
+        "free": (0.05, 0.45, 0.1, 0.6),
+    }
+    lines = []
+    for i, curve in enumerate(curves):
+        color = (0.2, 1.0, 0.2, 1.0) if i == best else palette.get(kind[i], palette["free"])
+        lines.append(
+            {
+                "type": 0,  # LINE_STRIP
+                "pose": _pose_of((0.0, 0.0, 0.0), _IDENTITY),
+                "thickness": 0.03 if i == best else 0.01,
+                "scale_invariant": False,
+                "points": [_vector3(p) for p in curve],
+                "color": _rgba(*color),
+                "colors": [],
+                "indices": [],
+            }
+        )
+    return {
+        "timestamp": time_of(t_ns),
+        "frame_id": FRAME_MAP,
+        "id": "local_plan",
+        "lifetime": _ZERO_DURATION,
+        "frame_locked": False,
+        "metadata": [],
+        "lines": lines,
+        "spheres": [
+            {
+                "pose": _pose_of(goal_m, _IDENTITY),
+                "size": {"x": 0.15, "y": 0.15, "z": 0.15},
+                "color": _rgba(1.0, 0.4, 0.8, 0.9),
+            }
+        ],
+    }
+
+
 def scene_update(*entities: dict[str, Any]) -> dict[str, Any]:
     """Wrap scene entities into a ``foxglove.SceneUpdate`` (no deletions)."""
     return {"deletions": [], "entities": list(entities)}

@@ -611,6 +611,37 @@ class Recorder:
         entity = foxglove.world_entity(_to_ns(t_s), self._world)
         self.json(TOPIC_SCENE, "foxglove.SceneUpdate", t_s, foxglove.scene_update(entity))
 
+    def plan_scene(
+        self,
+        t_s: float,
+        *,
+        path_m: ArrayLike | None = None,
+        path_flying: Sequence[bool] = (),
+        primitives_m: ArrayLike | None = None,
+        primitive_kind: Sequence[str] = (),
+        best: int = 0,
+        goal_m: ArrayLike | None = None,
+    ) -> None:
+        """Draw the global path and/or the local primitives with the local goal on ``/rollo/scene``.
+
+        Args:
+            t_s: time.
+            path_m, path_flying: (N, 3) path nodes and whether each is flown.
+            primitives_m: (P, Q, 3) points along the primitives; ``primitive_kind`` per primitive
+                ``collision`` / ``near`` / ``free``, ``best`` the chosen one, ``goal_m`` the goal.
+        """
+        self._check_open()
+        t_ns = _to_ns(t_s)
+        entities = []
+        if path_m is not None:
+            entities.append(foxglove.path_entity(t_ns, path_m, path_flying))
+        if primitives_m is not None and goal_m is not None:
+            entities.append(
+                foxglove.primitives_entity(t_ns, primitives_m, primitive_kind, best, goal_m)
+            )
+        if entities:
+            self.json(TOPIC_SCENE, "foxglove.SceneUpdate", t_s, foxglove.scene_update(*entities))
+
     def vehicle_scene(self, t_s: float) -> None:
         """Draw the vehicle on ``/rollo/scene`` in base_link, at most every 0.1 s.
 
