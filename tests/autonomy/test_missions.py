@@ -131,6 +131,14 @@ def test_sim_hops_an_obstacle_and_lands(tmp_path: Path) -> None:
     z_m = grid["pose"]["position"]["z"] + (occupied[:, 0] + 0.5) * res
     in_box = (abs(x_m - 1.3) < 0.15) & (z_m < 0.45)
     assert in_box.sum() > 10
+    # The paper's planning figure in Foxglove: the path with its modes, the scored primitives.
+    scene = read_run(tmp_path / "hop.mcap", topics=["/rollo/scene"]).messages("/rollo/scene")
+    entities = {e["id"]: e for m in scene for e in m["entities"]}
+    assert {"world", "vehicle", "global_path", "local_plan"} <= set(entities)
+    path = entities["global_path"]["lines"][0]
+    reds = [c for c in path["colors"] if c["r"] > 0.5]
+    assert 0 < len(reds) < len(path["colors"])  # part flown, part rolled
+    assert entities["local_plan"]["spheres"][0]["pose"]["position"]["x"] > 0.0
 
 
 def test_sim_bad_mission_is_one_line_exit_2(tmp_path: Path) -> None:
