@@ -135,9 +135,9 @@ def test_sim_hops_an_obstacle_and_lands(tmp_path: Path) -> None:
     scene = read_run(tmp_path / "hop.mcap", topics=["/rollo/scene"]).messages("/rollo/scene")
     entities = {e["id"]: e for m in scene for e in m["entities"]}
     assert {"world", "vehicle", "global_path", "local_plan"} <= set(entities)
-    path = entities["global_path"]["lines"][0]
-    reds = [c for c in path["colors"] if c["r"] > 0.5]
-    assert 0 < len(reds) < len(path["colors"])  # part flown, part rolled
+    paths = [e["lines"][0] for m in scene for e in m["entities"] if e["id"] == "global_path"]
+    mixed = [p for p in paths if 0 < sum(c["r"] > 0.5 for c in p["colors"]) < len(p["colors"])]
+    assert mixed  # before the hop the path is part flown (red), part rolled (blue)
     assert entities["local_plan"]["spheres"][0]["pose"]["position"]["x"] > 0.0
 
 
