@@ -575,30 +575,16 @@ def _px4_checks(
                     f"{'not landed' if above else 'may read as landed'}",
                 )
             )
-        land = _num(params, "COM_DISARM_LAND")
-        if land is None:
-            _missing(add, "COM_DISARM_LAND", required=False)
-        else:
-            sev = Severity.OK if land <= 0 else Severity.WARN
-            add(
-                Check(
-                    "COM_DISARM_LAND",
-                    sev,
-                    f"{land:g} s; set <= 0 (-1) so that rolling at low thrust is not auto-disarmed",
-                )
-            )
-        prflt = _num(params, "COM_DISARM_PRFLT")
-        if prflt is None:
-            _missing(add, "COM_DISARM_PRFLT", required=False)
-        else:
-            sev = Severity.OK if prflt <= 0 else Severity.WARN
-            add(
-                Check(
-                    "COM_DISARM_PRFLT",
-                    sev,
-                    f"{prflt:g} s; set <= 0: a rolling start never takes off",
-                )
-            )
+        for name, hint in (
+            ("COM_DISARM_LAND", "set <= 0 (-1) so that rolling at low thrust is not auto-disarmed"),
+            ("COM_DISARM_PRFLT", "set <= 0: a rolling start never takes off"),
+        ):
+            value = _num(params, name)
+            if value is None:
+                _missing(add, name, required=False)
+            else:
+                sev = Severity.OK if value <= 0 else Severity.WARN
+                add(Check(name, sev, f"{value:g} s; {hint}"))
     ev = _num(params, "EKF2_EV_CTRL")
     if external_pose:
         if ev is None:
