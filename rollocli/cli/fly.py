@@ -74,6 +74,22 @@ __all__ = ["fly"]
     help="Set an autopilot parameter before the pre-flight check (repeatable), e.g. "
     "COM_OBL_RC_ACT=4. Not in a dry run.",
 )
+@click.option(
+    "--pose-udp",
+    "pose_udp",
+    metavar="HOST:PORT",
+    default=None,
+    help="Forward an external pose (VIO, motion capture) received as JSON datagrams "
+    '{"p_world_m": [x,y,z], "q_wb_xyzw": [x,y,z,w]} (ENU/FLU) on this UDP address to the '
+    "autopilot's EKF; the pre-flight then checks EKF2_EV_CTRL / EK3_SRC1_*.",
+)
+@click.option(
+    "--pose-as",
+    type=click.Choice(["vision", "odometry"]),
+    default="vision",
+    show_default=True,
+    help="Forward the pose as VISION_POSITION_ESTIMATE or ODOMETRY.",
+)
 @json_option
 def fly(
     mission_name: str,
@@ -86,6 +102,8 @@ def fly(
     signing_key: Path | None,
     timeout_s: float,
     params: tuple[str, ...],
+    pose_udp: str | None,
+    pose_as: str,
     as_json: bool,
 ) -> None:
     """Fly MISSION on a Pixhawk (PX4 OFFBOARD or ArduPilot GUIDED) with rollo's autonomy.
@@ -112,6 +130,8 @@ def fly(
             signing_key=signing_key,
             timeout_s=timeout_s,
             params=params,
+            pose_udp=pose_udp,
+            pose_as_odometry=pose_as == "odometry",
             as_json=as_json,
         )
 
@@ -133,6 +153,8 @@ def _fly(
     signing_key: Path | None,
     timeout_s: float,
     params: tuple[str, ...] = (),
+    pose_udp: str | None = None,
+    pose_as_odometry: bool = False,
     as_json: bool,
 ) -> int:
     from rollocli.config import Mobility, load_mission, load_profile, resolve  # noqa: PLC0415
@@ -142,6 +164,7 @@ def _fly(
         PreflightRefusedError,
         Supervisor,
         SupervisorConfig,
+        UdpJsonPoseSource,
         gather_inputs,
         load_signing_key,
         run_preflight,
@@ -152,9 +175,16 @@ def _fly(
     mission = load_mission(mission_name)
     key = None if signing_key is None else load_signing_key(signing_key)
     settings = [_parse_param(text) for text in params]
+    pose_address = None if pose_udp is None else _address(pose_udp)
     link = Link.connect(
         url, autopilot=autopilot, timeout_s=timeout_s, signing_key=key, dry_run=dry_run
     )
+    pose_source = (
+        None
+        if pose_address is None
+        else UdpJsonPoseSource(pose_address[0], pose_address[1], link.time_s)
+    )
+    forwarder = None if pose_source is None else _PoseForwarder(link, pose_source, pose_as_odometry)
     try:
         for name, value in settings:
             if dry_run:
@@ -171,6 +201,7 @@ def _fly(
             start_tolerance_m=max(0.5, mission.tolerance_m),
             bounds_m=mission.bounds_m,
             rolling=mission.mobility is not Mobility.FLY_ONLY,
+            external_pose=pose_source is not None,
         )
         if not as_json:
             click.echo(report.text())
@@ -230,7 +261,52 @@ def _fly(
             click.echo(f"log: {out}")
         return 0 if supervisor.phase.value == "done" else 1
     finally:
+        if forwarder is not None:
+            forwarder.stop()
         link.close()
+
+
+def _address(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        msg = f"--pose-udp expects HOST:PORT, got {text!r}"
+        raise UsageError(msg)
+    return host, int(port)
+
+
+class _PoseForwarder:
+    """Forward the newest external pose to the autopilot at up to 30 Hz, in its own thread.
+
+    It starts before the pre-flight (so that the EKF has the pose when the report reads the local
+    position) and stops when the flight ends. The link serialises sends, so this thread and the
+    controller's share it safely.
+    """
+
+    def __init__(self, link: Any, source: Any, as_odometry: bool) -> None:
+        import threading  # noqa: PLC0415
+
+        self._link = link
+        self._source = source
+        self._as_odometry = as_odometry
+        self._stop = threading.Event()
+        self.forwarded = 0
+        self._thread = threading.Thread(target=self._run, name="rollo-pose", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        last_t = None
+        while not self._stop.wait(1.0 / 30.0):
+            pose = self._source.latest_pose()
+            if pose is None or pose.t_s == last_t:
+                continue
+            last_t = pose.t_s
+            self._link.forward_pose(pose, as_odometry=self._as_odometry)
+            self.forwarded += 1
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=1.0)
+        self._source.close()
 
 
 def _parse_param(text: str) -> tuple[str, float]:

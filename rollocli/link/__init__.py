@@ -29,7 +29,12 @@ from rollocli.link.preflight import (
 from rollocli.link.protocol import Autopilot, FlightMode, LandedState
 from rollocli.link.session import FlightSession
 from rollocli.link.signing import load_signing_key
-from rollocli.link.sources import ExternalPose, PointCloudSource, PoseSource
+from rollocli.link.sources import (
+    ExternalPose,
+    PointCloudSource,
+    PoseSource,
+    UdpJsonPoseSource,
+)
 from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Failsafe, Phase, Supervisor, SupervisorConfig
 
@@ -61,6 +66,7 @@ __all__ = [
     "ShadowRecord",
     "Supervisor",
     "SupervisorConfig",
+    "UdpJsonPoseSource",
     "advice_markdown",
     "check_url",
     "gather_inputs",

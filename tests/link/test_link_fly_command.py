@@ -154,3 +154,50 @@ def test_params_are_set_before_the_pre_flight(fake_factory: Factory, tmp_path: P
     assert code == 0, out
     assert fake.params["COM_OBL_RC_ACT"] == (5, mav2.MAV_PARAM_TYPE_INT32)
     assert "OK    COM_OBL_RC_ACT    5 (Hold)" in out
+
+
+def test_an_external_pose_is_forwarded_to_the_ekf(fake_factory: Factory, tmp_path: Path) -> None:
+    import socket as socket_module  # noqa: PLC0415
+    import threading  # noqa: PLC0415
+
+    fake = fake_factory(position_ned_m=START_NED)
+    with socket_module.socket(socket_module.AF_INET, socket_module.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = int(probe.getsockname()[1])
+    stop = threading.Event()
+
+    def bridge() -> None:
+        # A VIO bridge: 2 m east, 1 m north, 0.3 m up, facing north (ENU yaw +90°).
+        pose = {"p_world_m": [2.0, 1.0, 0.3], "q_wb_xyzw": [0.0, 0.0, 0.7071068, 0.7071068]}
+        with socket_module.socket(socket_module.AF_INET, socket_module.SOCK_DGRAM) as out:
+            for _ in range(400):
+                if stop.wait(0.02):
+                    return
+                out.sendto(json.dumps(pose).encode(), ("127.0.0.1", port))
+                out.sendto(b"not json", ("127.0.0.1", port))
+
+    sender = threading.Thread(target=bridge, daemon=True)
+    sender.start()
+    try:
+        code, out, err = run(
+            "--connect", fake.url, "--yes", "--out", str(tmp_path / "f.mcap"),
+            "--pose-udp", f"127.0.0.1:{port}",
+        )  # fmt: skip
+    finally:
+        stop.set()
+        sender.join()
+    assert code == 0, err
+    assert "EKF2_EV_CTRL" in out  # the pre-flight checked that the EKF takes the pose
+    sent = fake.of_type("VISION_POSITION_ESTIMATE")
+    assert len(sent) > 10
+    msg = sent[-1].msg
+    # ENU (2, 1, 0.3) is NED (1, 2, -0.3); facing north is NED yaw 0.
+    assert (msg.x, msg.y, msg.z) == pytest.approx((1.0, 2.0, -0.3), abs=1e-4)
+    assert msg.yaw == pytest.approx(0.0, abs=1e-4)
+
+
+def test_a_bad_pose_address_is_one_line(fake_factory: Factory) -> None:
+    fake = fake_factory(position_ned_m=START_NED)
+    code, _, err = run("--connect", fake.url, "--yes", "--pose-udp", "nowhere")
+    assert code == 2
+    assert err == "error: --pose-udp expects HOST:PORT, got 'nowhere'\n"
