@@ -17,9 +17,10 @@ COM_DISARM_LAND, COM_DISARM_PRFLT), ``src/modules/land_detector/MulticopterLandD
 from __future__ import annotations
 
 import enum
+import functools
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -501,6 +502,28 @@ def _missing(add: Any, name: str, required: bool) -> None:
     add(Check(name, sev, "could not be read"))
 
 
+def _param_check(
+    add: Any,
+    params: Mapping[str, float | int | None],
+    name: str,
+    ok: Callable[[float], bool],
+    text: Callable[[float], str],
+    *,
+    required: bool,
+    bad: Severity = Severity.FAIL,
+) -> None:
+    """Check one parameter: missing → :func:`_missing`, else OK or ``bad`` with ``text(value)``."""
+    value = _num(params, name)
+    if value is None:
+        _missing(add, name, required=required)
+        return
+    add(Check(name, Severity.OK if ok(value) else bad, text(value)))
+
+
+def _seconds_with(hint: str, value: float) -> str:
+    return f"{value:g} s; {hint}"
+
+
 def _hover_check(add: Any, name: str, value: float | None, hover: float, tol: float) -> None:
     if value is None:
         _missing(add, name, required=False)
@@ -552,12 +575,14 @@ def _px4_checks(
                 f"{int(obl)}; without RC offboard loss must land (0) or hold (1)",
             )
         )
-    loss = _num(params, "COM_OF_LOSS_T")
-    if loss is None:
-        _missing(add, "COM_OF_LOSS_T", required=True)
-    else:
-        sev = Severity.OK if 0.0 < loss <= 1.0 else Severity.FAIL
-        add(Check("COM_OF_LOSS_T", sev, f"{loss:g} s; must be in (0, 1] s"))
+    _param_check(
+        add,
+        params,
+        "COM_OF_LOSS_T",
+        lambda v: 0.0 < v <= 1.0,
+        lambda v: f"{v:g} s; must be in (0, 1] s",
+        required=True,
+    )
     _hover_check(add, "MPC_THR_HOVER", _num(params, "MPC_THR_HOVER"), hover, tol)
     thr_min = _num(params, "MPC_THR_MIN")
     thr_hover = _num(params, "MPC_THR_HOVER")
@@ -579,12 +604,15 @@ def _px4_checks(
             ("COM_DISARM_LAND", "set <= 0 (-1) so that rolling at low thrust is not auto-disarmed"),
             ("COM_DISARM_PRFLT", "set <= 0: a rolling start never takes off"),
         ):
-            value = _num(params, name)
-            if value is None:
-                _missing(add, name, required=False)
-            else:
-                sev = Severity.OK if value <= 0 else Severity.WARN
-                add(Check(name, sev, f"{value:g} s; {hint}"))
+            _param_check(
+                add,
+                params,
+                name,
+                lambda v: v <= 0,
+                functools.partial(_seconds_with, hint),
+                required=False,
+                bad=Severity.WARN,
+            )
     ev = _num(params, "EKF2_EV_CTRL")
     if external_pose:
         if ev is None:
@@ -614,24 +642,22 @@ def _ardupilot_checks(
     tol: float,
     source_system: int,
 ) -> None:
-    options = _num(params, "GUID_OPTIONS")
-    if options is None:
-        _missing(add, "GUID_OPTIONS", required=True)
-    else:
-        sev = Severity.OK if int(options) & 8 else Severity.FAIL
-        add(
-            Check(
-                "GUID_OPTIONS",
-                sev,
-                f"{int(options)}; bit 3 (8) makes SET_ATTITUDE_TARGET thrust mean throttle",
-            )
-        )
-    timeout = _num(params, "GUID_TIMEOUT")
-    if timeout is None:
-        _missing(add, "GUID_TIMEOUT", required=True)
-    else:
-        sev = Severity.OK if 0.0 < timeout <= 3.0 else Severity.FAIL
-        add(Check("GUID_TIMEOUT", sev, f"{timeout:g} s; must be in (0, 3] s"))
+    _param_check(
+        add,
+        params,
+        "GUID_OPTIONS",
+        lambda v: bool(int(v) & 8),
+        lambda v: f"{int(v)}; bit 3 (8) makes SET_ATTITUDE_TARGET thrust mean throttle",
+        required=True,
+    )
+    _param_check(
+        add,
+        params,
+        "GUID_TIMEOUT",
+        lambda v: 0.0 < v <= 3.0,
+        lambda v: f"{v:g} s; must be in (0, 3] s",
+        required=True,
+    )
     fs = _num(params, "FS_GCS_ENABLE")
     if fs is None:
         _missing(add, "FS_GCS_ENABLE", required=True)
