@@ -82,7 +82,9 @@ class LocalMap(OccupancyMap):
         j, k = np.divmod(rest, nz)
         li, lj, lk = i - offset[0], j - offset[1], k - offset[2]
         sx, sy, sz = self.shape
-        inside = (li >= 0) & (li < sx) & (lj >= 0) & (lj < sy) & (lk >= 0) & (lk < sz)
+        inside = np.flatnonzero(
+            (li >= 0) & (li < sx) & (lj >= 0) & (lj < sy) & (lk >= 0) & (lk < sz)
+        )
         local = (li[inside] * sy + lj[inside]) * sz + lk[inside]
         self.apply_update(local, hit[inside])
         return True

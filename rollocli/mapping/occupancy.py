@@ -199,7 +199,7 @@ class OccupancyMap:
         res = self.resolution_m
         ny, nz = self.shape[1], self.shape[2]
         # Floor returns (within the noise band of the plane) belong to the floor layer.
-        floor_hit = is_hit & (ends[:, 2] < self.floor_z_m + self.floor_band_m)
+        floor_hit = _where(is_hit & (ends[:, 2] < self.floor_z_m + self.floor_band_m))
         ends = ends.copy()
         ends[floor_hit, 2] = np.minimum(ends[floor_hit, 2], self.floor_z_m - 0.5 * res)
 
@@ -209,18 +209,18 @@ class OccupancyMap:
         hidx = np.floor((ends - self.origin_m) / res).astype(np.intp)
         in_grid = np.all((hidx >= 0) & (hidx < shape), axis=1)
         grouped = is_hit & in_grid
-        hflat = (hidx[grouped, 0] * ny + hidx[grouped, 1]) * nz + hidx[grouped, 2]
+        g = _where(grouped)
+        hg = hidx[g]
+        hflat = (hg[:, 0] * ny + hg[:, 1]) * nz + hg[:, 2]
         # Rays that end in the same voxel are carved once (the first of them) and count as
         # many times as they are, as OctoMap's "discretize" insertion: a dense scan ends a few
         # rays in each voxel, so this carves a third to a quarter of the rays.
         voxels, first, hits = np.unique(hflat, return_index=True, return_counts=True)
-        centres = (ends[grouped][first] - self.origin_m) / res
-        single = ~grouped  # no return, or a return outside the grid: carved as they are
+        centres = (ends[g[first]] - self.origin_m) / res
+        single = _where(~grouped)  # no return, or a return outside the grid: carved as they are
         ray_ends = np.vstack([centres, (ends[single] - self.origin_m) / res])
-        ray_hit = np.concatenate(
-            [np.ones(voxels.shape[0], bool), np.zeros(int(single.sum()), bool)]
-        )
-        weight = np.concatenate([hits, np.ones(int(single.sum()), np.intp)])
+        ray_hit = np.concatenate([np.ones(voxels.shape[0], bool), np.zeros(single.shape[0], bool)])
+        weight = np.concatenate([hits, np.ones(single.shape[0], np.intp)])
         flat, sample_weight = self._carve(o_v, ray_ends, ray_hit, weight)
         if voxels.shape[0]:
             hit_voxels = self._majority_hits(voxels, hits, flat, sample_weight)
@@ -234,7 +234,7 @@ class OccupancyMap:
         ends_v: NDArray[np.float64],
         hit: NDArray[np.bool_],
         weight: NDArray[np.intp],
-    ) -> tuple[NDArray[np.int32], NDArray[np.intp]]:
+    ) -> tuple[NDArray[np.int32], _SampleWeights]:
         """Flat indices of the voxels each ray passes through (in voxel units), and their weights.
 
         Each ray is sampled every half voxel from the origin (or where it enters the grid) to
@@ -246,7 +246,7 @@ class OccupancyMap:
         ny, nz = self.shape[1], self.shape[2]
         d = ends_v - o_v
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
-        ok = length > 1e-9
+        ok = _where(length > 1e-9)
         d, length, ends_v, hit, weight = d[ok], length[ok], ends_v[ok], hit[ok], weight[ok]
         u = d / length[:, None]
         lo_a = np.full(3, 1e-3)
@@ -257,18 +257,18 @@ class OccupancyMap:
             t_b = (hi_a - o_v) * inv
             t_a = np.where(np.isnan(t_a), -np.inf, t_a)
             t_b = np.where(np.isnan(t_b), np.inf, t_b)
-            t_enter = np.max(np.minimum(t_a, t_b), axis=1).clip(min=0.0)
-            t_exit = np.min(np.maximum(t_a, t_b), axis=1)
+            t_enter = _max3(np.minimum(t_a, t_b)).clip(min=0.0)
+            t_exit = _min3(np.maximum(t_a, t_b))
             cell = np.floor(ends_v)
             face = np.where(u > 0, cell, cell + 1.0)
             t_face = np.where(np.abs(u) > 1e-12, (face - o_v) * inv, -np.inf)
-        t_end_voxel = np.max(t_face, axis=1)
+        t_end_voxel = _max3(t_face)
         t_stop = np.minimum(np.where(hit, t_end_voxel, length), t_exit)
         step = 0.5
         counts = np.ceil((t_stop - t_enter) / step).astype(np.intp).clip(min=0)
         total = int(counts.sum())
         if total == 0:
-            return np.zeros(0, dtype=np.int32), np.zeros(0, dtype=np.intp)
+            return np.zeros(0, dtype=np.int32), _SampleWeights(counts, weight, np.zeros(0, np.intp))
         # Sample k of a ray sits at start + k * increment (float32: exact enough for indices
         # below 2^16 and half the memory traffic of float64); np.repeat is several times faster
         # than gathering with a per-sample ray index.
@@ -286,7 +286,8 @@ class OccupancyMap:
         fresh = np.empty(total, dtype=bool)
         fresh[0] = True
         np.not_equal(flat[1:], flat[:-1], out=fresh[1:])
-        return flat[fresh], np.repeat(weight, counts)[fresh]
+        keep = _where(fresh)
+        return flat[keep], _SampleWeights(counts, weight, keep)
 
     def _unique(self, flat: NDArray[np.int32]) -> NDArray[np.intp]:
         """The distinct values of ``flat`` in O(len) (the last writer of a scratch array wins)."""
@@ -295,7 +296,7 @@ class OccupancyMap:
         ids = self._ids
         pos = np.arange(flat.shape[0], dtype=np.int32)
         ids[flat] = pos
-        out = np.asarray(flat[ids[flat] == pos], dtype=np.intp)
+        out = np.asarray(flat[_where(ids[flat] == pos)], dtype=np.intp)
         ids[out] = 0
         return out
 
@@ -304,7 +305,7 @@ class OccupancyMap:
         voxels: NDArray[np.intp],
         hits: NDArray[np.intp],
         pass_flat: NDArray[np.int32],
-        pass_weight: NDArray[np.intp],
+        pass_weight: _SampleWeights,
     ) -> NDArray[np.intp]:
         """The end voxels (``voxels``, ``hits`` rays each) that count as hit in this scan.
 
@@ -321,16 +322,16 @@ class OccupancyMap:
         ids[voxels] = np.arange(1, voxels.shape[0] + 1, dtype=np.int32)
         sid = ids[pass_flat]
         ids[voxels] = 0
-        on = sid > 0
-        passes = np.bincount(sid[on] - 1, weights=pass_weight[on], minlength=voxels.shape[0])
-        return np.asarray(voxels[hits >= passes], dtype=np.intp)
+        on = _where(sid > 0)
+        passes = np.bincount(sid[on] - 1, weights=pass_weight.of(on), minlength=voxels.shape[0])
+        return np.asarray(voxels[_where(hits >= passes)], dtype=np.intp)
 
     def _apply(self, passed: NDArray[np.intp], hit: NDArray[np.intp]) -> None:
         """Add L_miss to the voxels passed (and not hit) and L_hit to those hit; clamp."""
         scratch = self._scratch
         scratch[passed] = 1
         scratch[hit] = 2
-        touched = np.concatenate([passed[scratch[passed] == 1], hit])
+        touched = np.concatenate([passed[_where(scratch[passed] == 1)], hit])
         kind = scratch[touched]
         scratch[touched] = 0
         self.last_update = (touched, kind == 2)
@@ -345,7 +346,7 @@ class OccupancyMap:
         flat_l[touched] = np.clip(flat_l[touched] + delta, L_MIN, L_MAX)
         flat_o[touched] = True
         # The floor is given (flat world); rays never clear it.
-        floor = touched[touched % nz == 0]
+        floor = touched[_where(touched % nz == 0)]
         flat_l[floor] = L_MAX
 
     def integrate_scan(
@@ -470,3 +471,44 @@ class OccupancyMap:
         other._ids = np.zeros(self.size, dtype=np.int32)
         other.last_update = None
         return other
+
+
+def _where(mask: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """The indices where ``mask`` is True.
+
+    Indexing with these is several times faster than indexing with the mask itself when the mask
+    is irregular (numpy's boolean gather mispredicts a branch per element), and gives the same
+    elements in the same order.
+    """
+    return np.flatnonzero(mask)
+
+
+def _max3(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row maxima of an (N, 3) array (``np.max(a, axis=1)``, without the reduction's overhead)."""
+    return np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2])
+
+
+def _min3(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Row minima of an (N, 3) array."""
+    return np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])
+
+
+class _SampleWeights:
+    """The weights of a carve's samples (their ray's), looked up only for the samples asked for.
+
+    A carve has tens of thousands of samples and only the few that pass through an end voxel
+    need a weight, so the ray of each is found by bisection instead of repeating every ray's
+    weight over its samples.
+    """
+
+    def __init__(
+        self, counts: NDArray[np.intp], weight: NDArray[np.intp], kept: NDArray[np.intp]
+    ) -> None:
+        self._ends = np.cumsum(counts)  # ray r's samples are [ends[r - 1], ends[r])
+        self._weight = weight
+        self._kept = kept  # position among all samples of each sample kept
+
+    def of(self, samples: NDArray[np.intp]) -> NDArray[np.intp]:
+        """The weights of kept samples ``samples`` (indices into the kept samples)."""
+        ray = np.searchsorted(self._ends, self._kept[samples], side="right")
+        return np.asarray(self._weight[ray], dtype=np.intp)

@@ -74,40 +74,68 @@ class BoxRaycaster:
                 t_floor = np.where(d[:, 2] < 0.0, -o[2] / d[:, 2], np.inf)
             best = np.minimum(best, t_floor)
         if self._center.shape[0]:
-            # Boxes whose bounding sphere is out of range cannot be hit.
-            near = np.linalg.norm(self._center - o, axis=1) - self._radius <= max_range_m
-            if np.any(near):
-                best = np.minimum(best, self._cast_boxes(o, d, near))
+            best = self._cast_boxes(o, d, best, max_range_m)
         return np.where(best <= max_range_m, best, np.inf)
 
     def _cast_boxes(
-        self, o: NDArray[np.float64], d: NDArray[np.float64], near: NDArray[np.bool_]
+        self,
+        o: NDArray[np.float64],
+        d: NDArray[np.float64],
+        best: NDArray[np.float64],
+        max_range_m: float,
     ) -> NDArray[np.float64]:
-        cos, sin = self._cos[near], self._sin[near]
-        half = self._half[near]
-        rel = o - self._center[near]  # (B, 3)
-        # Origin and directions rotated by -yaw into each box's frame: (B, 1) and (B, N).
-        ox = (cos * rel[:, 0] + sin * rel[:, 1])[:, None]
-        oy = (-sin * rel[:, 0] + cos * rel[:, 1])[:, None]
-        dx = cos[:, None] * d[:, 0] + sin[:, None] * d[:, 1]
-        dy = -sin[:, None] * d[:, 0] + cos[:, None] * d[:, 1]
-        near_x, far_x = _slab(ox, dx, half[:, 0:1])
-        near_y, far_y = _slab(oy, dy, half[:, 1:2])
-        near_z, far_z = _slab(rel[:, 2:3], d[None, :, 2], half[:, 2:3])
-        # fmin/fmax ignore the NaN of 0·inf (a ray parallel to and on a slab face).
-        t_near = np.fmax(np.fmax(near_x, near_y), near_z)
-        t_far = np.fmin(np.fmin(far_x, far_y), far_z)
-        hit = (t_far >= t_near) & (t_far >= 0.0)
-        t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
-        return np.asarray(t.min(axis=0))
+        """Lower ``best`` to each ray's first hit on a box, nearest box first.
+
+        A box can only shorten the rays whose current first hit lies beyond the box's distance
+        from the origin, so the slab test runs on those rays alone: in a maze most rays end on a
+        near wall and are never tested against the far ones. Each ray-box pair that is tested
+        is computed exactly as a test of every pair would, so the ranges are the same bit for bit.
+        """
+        cos, sin, half = self._cos, self._sin, self._half
+        rel = o - self._center  # (B, 3)
+        # The origin in each box's frame (rotated by -yaw), and its distance to the box.
+        ox = cos * rel[:, 0] + sin * rel[:, 1]
+        oy = -sin * rel[:, 0] + cos * rel[:, 1]
+        gap = np.maximum(np.abs(np.stack([ox, oy, rel[:, 2]], axis=1)) - half, 0.0)
+        distance = np.sqrt(np.einsum("ij,ij->i", gap, gap))
+        # A margin far above rounding, so that a pair skipped could never have won by an ulp.
+        reach = distance * (1.0 + 1e-9) + 1e-9
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv_z = 1.0 / d[:, 2]
+        for b in np.argsort(distance, kind="stable"):
+            if reach[b] > max_range_m:
+                break
+            rays = np.flatnonzero(best > reach[b])
+            if rays.shape[0] == 0:
+                continue
+            dr = d[rays]
+            dx = cos[b] * dr[:, 0] + sin[b] * dr[:, 1]
+            dy = -sin[b] * dr[:, 0] + cos[b] * dr[:, 1]
+            near_x, far_x = _slab(ox[b], dx, half[b, 0])
+            near_y, far_y = _slab(oy[b], dy, half[b, 1])
+            near_z, far_z = _slab_inv(rel[b, 2], inv_z[rays], half[b, 2])
+            # fmin/fmax ignore the NaN of 0·inf (a ray parallel to and on a slab face).
+            t_near = np.fmax(np.fmax(near_x, near_y), near_z)
+            t_far = np.fmin(np.fmin(far_x, far_y), far_z)
+            hit = (t_far >= t_near) & (t_far >= 0.0)
+            t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
+            best[rays] = np.minimum(best[rays], t)
+        return best
 
 
 def _slab(
-    o: NDArray[np.float64], d: NDArray[np.float64], half: NDArray[np.float64]
+    o: float, d: NDArray[np.float64], half: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Entry and exit parameters of rays o + t d through the slab |x| <= half (broadcast)."""
+    """Entry and exit parameters of rays o + t d through the slab |x| <= half."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
+        return _slab_inv(o, 1.0 / d, half)
+
+
+def _slab_inv(
+    o: float, inv: NDArray[np.float64], half: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`_slab` given the directions' reciprocals ``inv``."""
+    with np.errstate(invalid="ignore"):
         t1 = (-half - o) * inv
         t2 = (half - o) * inv
     return np.fmin(t1, t2), np.fmax(t1, t2)
