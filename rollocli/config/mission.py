@@ -457,7 +457,12 @@ class Mission:
         return [s.box for s in self._solids(prior_only=True)]
 
     def _platforms(self) -> list[_Solid]:
-        return [s for s in self._solids() if s.platform]
+        """The platforms among :meth:`_solids`, kept: asked for once per solid by the checks."""
+        cached: list[_Solid] | None = self.__dict__.get("_platforms_all")
+        if cached is None:
+            cached = [s for s in self._solids() if s.platform]
+            object.__setattr__(self, "_platforms_all", cached)
+        return cached
 
     def _support_m(self, x: float, y: float) -> float:
         """Height of the support under (x, y): the highest platform top over it, else the floor."""
@@ -694,8 +699,16 @@ class _Reachability:
             from scipy import ndimage  # noqa: PLC0415
 
             mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
-            labels, count = ndimage.label(mask)
-            self._labels[kind] = (labels.astype(np.int32), int(count))
+            # Only the layers up to the highest one with a free cell can hold a component (the
+            # rolling cells of a world without platforms are all on layer 0): label those, with
+            # the numbering a label of the whole raster gives (layers are its slowest axis).
+            used = np.flatnonzero(mask.any(axis=(1, 2)))
+            labels = np.zeros(mask.shape, dtype=np.int32)
+            count = 0
+            if used.shape[0]:
+                top = int(used[-1]) + 1
+                count = int(ndimage.label(mask[:top], output=labels[:top]))
+            self._labels[kind] = (labels, count)
         return self._labels[kind]
 
     def _ids(self, kind: str, x: float, y: float, layers: slice) -> set[int]:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 import types
 import typing
@@ -148,6 +149,17 @@ def _convert(tp: Any, value: Any, path: str, where: str, check: Check | None) ->
     raise TypeError(msg)
 
 
+@functools.cache
+def _schema(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
+    """The resolved type hints and the init fields of a config class, worked out once per class.
+
+    ``typing.get_type_hints`` evaluates every annotation string again on each call; a 64-tile
+    mission builds the same wall class 700 times.
+    """
+    hints = get_type_hints(cls)
+    return hints, {f.name: f for f in dataclasses.fields(cls) if f.init}
+
+
 def build(cls: type[T], data: Mapping[str, Any], path: str, prefix: str = "") -> T:
     """Build the frozen dataclass ``cls`` from ``data``, validating every field.
 
@@ -161,8 +173,7 @@ def build(cls: type[T], data: Mapping[str, Any], path: str, prefix: str = "") ->
         ConfigError: on the first unknown key, missing key, wrong type or failed check.
     """
     assert dataclasses.is_dataclass(cls)
-    hints = get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    hints, fields = _schema(cls)
     for key in data:
         if key not in fields:
             where = f"{prefix}.{key}" if prefix else str(key)

@@ -15,11 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt, minimum_filter1d
+from scipy.spatial import cKDTree
 
 from rollocli.mapping.occupancy import OccupancyMap
 from rollocli.mapping.support import SupportMap
 
-__all__ = ["MapView", "band_distance_m", "obstacle_distance_m"]
+__all__ = ["MapView", "band_distance_m", "obstacle_distance_m", "surface_distance_m"]
 
 
 def obstacle_distance_m(m: OccupancyMap) -> NDArray[np.float32]:
@@ -55,10 +56,15 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
     res = m.resolution_m
     nz = m.shape[2]
     d = np.full(m.shape, np.inf, dtype=np.float32)
+    previous = -1
     for k in np.flatnonzero(obstacle.any(axis=(0, 1))):
         layer = obstacle[:, :, k]
-        dk = distance_transform_edt(~layer, sampling=res)
-        d[:, :, k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
+        if previous >= 0 and np.array_equal(layer, obstacle[:, :, previous]):
+            d[:, :, k] = d[:, :, previous]  # walls: the same section layer after layer
+        else:
+            dk = distance_transform_edt(~layer, sampling=res)
+            d[:, :, k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
+        previous = int(k)
     # Layers a cylinder centred in layer k overlaps: |z_k' - z_k| < half_height + res/2.
     reach = max(0, math.ceil(half_height_m / res - 0.5 - 1e-9))
     if reach == 0 or nz == 1:
@@ -112,10 +118,80 @@ class MapView:
         )
 
     def distance_at(self, p_world_m: ArrayLike) -> NDArray[np.float64]:
-        """Return the obstacle distance at world point(s) (…, 3); inf outside the grid."""
-        idx = self.occupancy.index_of(p_world_m)
-        inside = self.occupancy.contains_index(idx)
-        hi = np.array(self.occupancy.shape) - 1
+        """Return the obstacle distance at world point(s) (…, 3); inf outside the grid.
+
+        The value of :attr:`distance_m` at the points' voxels. Unless that grid is already
+        computed, the points are looked up in a k-d tree of the obstacles' surface voxels
+        instead (:func:`surface_distance_m`): a path's few hundred points do not need the 3-D
+        transform of the whole map.
+        """
+        m = self.occupancy
+        idx = m.index_of(p_world_m)
+        inside = m.contains_index(idx)
+        hi = np.array(m.shape) - 1
         c = np.clip(idx, 0, hi)
-        d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]].astype(float)
-        return np.asarray(np.where(inside, d, np.inf), dtype=float)
+        if "distance_m" in self.__dict__:
+            d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]]
+        else:
+            d = surface_distance_m(m, c.reshape(-1, 3), self._surface).reshape(c.shape[:-1])
+        return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
+
+    @functools.cached_property
+    def _surface(self) -> _Surface:
+        return _Surface.of(self.occupancy)
+
+
+@dataclass(frozen=True)
+class _Surface:
+    """The obstacle voxels of a grid with a free 6-neighbour, and a k-d tree over their indices.
+
+    The nearest obstacle voxel to a free voxel always has a free neighbour (its neighbour one step
+    towards the free voxel is nearer, so it is not an obstacle), so these are the only candidates.
+    """
+
+    obstacle: NDArray[np.bool_]
+    indices: NDArray[np.intp]
+    tree: cKDTree | None
+
+    @classmethod
+    def of(cls, m: OccupancyMap) -> _Surface:
+        obstacle = m.obstacle_mask()
+        interior = obstacle.copy()  # all six neighbours obstacles (outside the grid counts)
+        for axis in range(3):
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+            interior[tuple(lo)] &= obstacle[tuple(hi)]
+            interior[tuple(hi)] &= obstacle[tuple(lo)]
+        indices = np.argwhere(obstacle & ~interior)
+        tree = cKDTree(indices) if indices.shape[0] else None
+        return cls(obstacle, indices, tree)
+
+
+def surface_distance_m(
+    m: OccupancyMap, voxels: NDArray[np.intp], surface: _Surface | None = None
+) -> NDArray[np.float32]:
+    """:func:`obstacle_distance_m` at the (N, 3) voxel indices ``voxels`` only.
+
+    The nearest obstacle voxel comes from a k-d tree (exact on integer indices); the distance is
+    then computed from that voxel's offset with scipy's own arithmetic (offset × resolution,
+    squared, summed x, y, z, square root, float32), so it is the value of the full transform. Where
+    two obstacle voxels are equally near the two may differ in the last bit of the float64
+    distance, which the float32 result does not keep (checked against the full transform voxel
+    for voxel in ``tests/mapping``).
+    """
+    s = _Surface.of(m) if surface is None else surface
+    out = np.full(voxels.shape[0], np.inf, dtype=np.float32)
+    if s.tree is None or voxels.shape[0] == 0:
+        return out
+    res = m.resolution_m
+    blocked = s.obstacle[voxels[:, 0], voxels[:, 1], voxels[:, 2]]
+    free = np.flatnonzero(~blocked)
+    out[np.flatnonzero(blocked)] = 0.0
+    if free.shape[0]:
+        _, nearest = s.tree.query(voxels[free])
+        dt = (s.indices[nearest] - voxels[free]).astype(np.float64) * res
+        dt *= dt
+        d = np.sqrt(dt[:, 0] + dt[:, 1] + dt[:, 2]).astype(np.float32)
+        out[free] = np.maximum(d - 0.5 * res, 0.0)
+    return out

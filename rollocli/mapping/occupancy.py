@@ -437,22 +437,19 @@ class OccupancyMap:
             hi = np.clip(self.index_of(c + ext3 + res) + 1, 0, shape)
             if np.any(hi <= lo):
                 continue
-            ii, jj, kk = np.meshgrid(
-                np.arange(lo[0], hi[0]),
-                np.arange(lo[1], hi[1]),
-                np.arange(lo[2], hi[2]),
-                indexing="ij",
-            )
-            centres = self.origin_m + (np.stack([ii, jj, kk], axis=-1) + 0.5) * res
-            rel = centres - c
-            local_x = cy * rel[..., 0] + sy * rel[..., 1]
-            local_y = -sy * rel[..., 0] + cy * rel[..., 1]
+            # The test is separable: a 2-D footprint test over (i, j) and a 1-D height test
+            # over k (voxel centres computed per axis, as the 3-D grid of centres would be).
+            xs = self.origin_m[0] + (np.arange(lo[0], hi[0]) + 0.5) * res
+            ys = self.origin_m[1] + (np.arange(lo[1], hi[1]) + 0.5) * res
+            zs = self.origin_m[2] + (np.arange(lo[2], hi[2]) + 0.5) * res
+            rel_x = (xs - c[0])[:, None]
+            rel_y = (ys - c[1])[None, :]
+            local_x = cy * rel_x + sy * rel_y
+            local_y = -sy * rel_x + cy * rel_y
             tol = 0.5 * res - 1e-9
-            inside = (
-                (np.abs(local_x) < half[0] + tol)
-                & (np.abs(local_y) < half[1] + tol)
-                & (np.abs(rel[..., 2]) < half[2] + tol)
-            )
+            footprint = (np.abs(local_x) < half[0] + tol) & (np.abs(local_y) < half[1] + tol)
+            layers = np.abs(zs - c[2]) < half[2] + tol
+            inside = footprint[:, :, None] & layers[None, None, :]
             sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
             self.logodds[sub][inside] = L_MAX
             self.observed[sub][inside] = True

@@ -188,11 +188,14 @@ def astar(
     ]
     climb = [0.5 * energy.climb_j(dz) for dz in gaps]
     descend = [0.5 * energy.descent_j(dz) for dz in gaps]
-
+    if w[start] == INF:  # an unusable start reaches nothing (every edge from it costs inf)
+        if start in goals:
+            return [start], 0.0, 1
+        msg = "no path to the goal (1 nodes expanded)"
+        raise NoPathError(msg)
     n_nodes = plane * layers
     g = [INF] * n_nodes
     parent = [-1] * n_nodes
-    closed = bytearray(n_nodes)
     g[start] = 0.0
     heap: list[tuple[float, int]] = [(hplane[start % plane], start)]
     push = heapq.heappush
@@ -202,54 +205,70 @@ def astar(
     # The heuristic aims at goal_xy, not at the goal nodes: a path costing at most max_cost
     # has f ≤ max_cost + h(its goal node) all along it.
     f_bound = max_cost + max(hplane[g % plane] for g in goals) if goals else max_cost
+    # A node is closed by setting its weight to inf: the weight of a closed node is never read
+    # again (nothing relaxes it), so one test skips both unusable and closed neighbours.
+    last = layers - 1
     while heap:
         f, u = pop(heap)
         if f > f_bound:
             break
-        if closed[u]:
-            continue
-        closed[u] = 1
+        wu = w[u]
+        if wu == INF:
+            continue  # closed already (a stale entry)
+        w[u] = INF
         expanded += 1
         if u in goals:
             found = u
             break
         gu = g[u]
-        wu = w[u]
         layer, cell = divmod(u, plane)
         for du, k in moves[layer]:
             v = u + du
             wv = w[v]
-            if wv == INF or closed[v]:
+            if wv == INF:
                 continue
             ng = gu + k * (2.0 + wu + wv)
             if ng < g[v]:
                 g[v] = ng
                 parent[v] = u
                 push(heap, (ng + hplane[cell + du], v))
-        # Vertical edges: (target, cost).
-        vertical: list[tuple[int, float]] = []
+        # Vertical edges: take-off, landing, climb, descent.
         top = up_layer[cell]
         if layer == 0:
             if top:
-                vertical.append((top * plane + cell, up_j[cell]))
-        else:
-            if layer == top:
-                vertical.append((cell, down_j[cell]))
-            if layer + 1 < layers:
-                v = u + plane
-                vertical.append((v, climb[layer] * (2.0 + wu + w[v])))
-            if layer > 1:
-                v = u - plane
-                vertical.append((v, descend[layer - 1] * (2.0 + wu + w[v])))
+                v = top * plane + cell
+                if w[v] != INF:
+                    ng = gu + up_j[cell]
+                    if ng < g[v]:
+                        g[v] = ng
+                        parent[v] = u
+                        push(heap, (ng + hplane[cell], v))
+            continue
         h = hplane[cell]
-        for v, c in vertical:
-            if w[v] == INF or closed[v]:
-                continue
-            ng = gu + c
-            if ng < g[v]:
-                g[v] = ng
-                parent[v] = u
-                push(heap, (ng + h, v))
+        if layer == top and w[cell] != INF:
+            ng = gu + down_j[cell]
+            if ng < g[cell]:
+                g[cell] = ng
+                parent[cell] = u
+                push(heap, (ng + h, cell))
+        if layer < last:
+            v = u + plane
+            wv = w[v]
+            if wv != INF:
+                ng = gu + climb[layer] * (2.0 + wu + wv)
+                if ng < g[v]:
+                    g[v] = ng
+                    parent[v] = u
+                    push(heap, (ng + h, v))
+        if layer > 1:
+            v = u - plane
+            wv = w[v]
+            if wv != INF:
+                ng = gu + descend[layer - 1] * (2.0 + wu + wv)
+                if ng < g[v]:
+                    g[v] = ng
+                    parent[v] = u
+                    push(heap, (ng + h, v))
     if found < 0:
         msg = f"no path to the goal ({expanded} nodes expanded)"
         raise NoPathError(msg)
