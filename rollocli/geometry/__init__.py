@@ -10,43 +10,11 @@ Conventions (fixed; see the README's design notes):
 * The paper's rolling frame r (z along the ground normal, yaw only) is :class:`RollingFrame`.
 """
 
-from rollocli.geometry.angles import d_s1, wrap_pi
-from rollocli.geometry.frames import (
-    RollingFrame,
-    enu_to_ned,
-    euler_from_quat_xyzw,
-    flu_to_frd,
-    frd_to_flu,
-    ned_to_enu,
-    quat_enu_flu_to_ned_frd_wxyz,
-    quat_from_euler_xyzw,
-    quat_multiply_xyzw,
-    quat_ned_frd_wxyz_to_enu_flu,
-    quat_rotate_xyzw,
-    quat_wxyz_to_xyzw,
-    quat_xyzw_to_wxyz,
-    rotation_matrix_xyzw,
-    yaw_from_quat_xyzw,
-)
-from rollocli.geometry.shapes import Box
+from rollocli.geometry import angles, frames, shapes
+from rollocli.geometry.angles import *  # noqa: F403
+from rollocli.geometry.frames import *  # noqa: F403
+from rollocli.geometry.shapes import *  # noqa: F403
 
-__all__ = [
-    "Box",
-    "RollingFrame",
-    "d_s1",
-    "enu_to_ned",
-    "euler_from_quat_xyzw",
-    "flu_to_frd",
-    "frd_to_flu",
-    "ned_to_enu",
-    "quat_enu_flu_to_ned_frd_wxyz",
-    "quat_from_euler_xyzw",
-    "quat_multiply_xyzw",
-    "quat_ned_frd_wxyz_to_enu_flu",
-    "quat_rotate_xyzw",
-    "quat_wxyz_to_xyzw",
-    "quat_xyzw_to_wxyz",
-    "rotation_matrix_xyzw",
-    "wrap_pi",
-    "yaw_from_quat_xyzw",
-]
+# The public names are each module's own ``__all__``: a name is exported by the one list
+# beside its definition.
+__all__ = angles.__all__ + frames.__all__ + shapes.__all__

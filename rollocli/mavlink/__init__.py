@@ -7,40 +7,10 @@ Both :mod:`rollocli.link` (rollo as the companion computer) and :mod:`rollocli.s
 plant as the autopilot) build on this package and on nothing of each other.
 """
 
-from rollocli.mavlink.transport import BadUrlError, check_url, open_mavlink
-from rollocli.mavlink.vocabulary import (
-    ARDUCOPTER_MODES,
-    FORCE_DISARM_MAGIC,
-    PX4_MODES,
-    Autopilot,
-    AutopilotMode,
-    LandedState,
-    MavResult,
-    dialect,
-    find_mode,
-    mode_by_name,
-    modes_of,
-    msg_id,
-    px4_custom_mode,
-    px4_main_sub,
-)
+from rollocli.mavlink import transport, vocabulary
+from rollocli.mavlink.transport import *  # noqa: F403
+from rollocli.mavlink.vocabulary import *  # noqa: F403
 
-__all__ = [
-    "ARDUCOPTER_MODES",
-    "FORCE_DISARM_MAGIC",
-    "PX4_MODES",
-    "Autopilot",
-    "AutopilotMode",
-    "BadUrlError",
-    "LandedState",
-    "MavResult",
-    "check_url",
-    "dialect",
-    "find_mode",
-    "mode_by_name",
-    "modes_of",
-    "msg_id",
-    "open_mavlink",
-    "px4_custom_mode",
-    "px4_main_sub",
-]
+# The public names are each module's own ``__all__``: a name is exported by the one list
+# beside its definition.
+__all__ = transport.__all__ + vocabulary.__all__

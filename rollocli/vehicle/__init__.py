@@ -1,27 +1,9 @@
 """The Vehicle interface and the state and set-point types shared by the plant and the link."""
 
-from rollocli.vehicle.interface import Vehicle
-from rollocli.vehicle.types import (
-    AttitudeTarget,
-    BatteryReading,
-    ControlProfile,
-    ImuReading,
-    Mode,
-    PointCloud,
-    RangeReading,
-    StateEstimate,
-    WheelReading,
-)
+from rollocli.vehicle import interface, types
+from rollocli.vehicle.interface import *  # noqa: F403
+from rollocli.vehicle.types import *  # noqa: F403
 
-__all__ = [
-    "AttitudeTarget",
-    "BatteryReading",
-    "ControlProfile",
-    "ImuReading",
-    "Mode",
-    "PointCloud",
-    "RangeReading",
-    "StateEstimate",
-    "Vehicle",
-    "WheelReading",
-]
+# The public names are each module's own ``__all__``: a name is exported by the one list
+# beside its definition.
+__all__ = interface.__all__ + types.__all__
