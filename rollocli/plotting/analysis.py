@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import matplotlib as mpl
 
@@ -14,7 +13,7 @@ import numpy as np
 
 from rollocli.analysis.energy import gap_limit_s, power_segments, total_power
 from rollocli.analysis.report import Report
-from rollocli.errors import UsageError
+from rollocli.plotting.figure import plot_folder, save_in_folder
 
 __all__ = ["plot_compare", "plot_report"]
 
@@ -27,29 +26,13 @@ COLOURS = {
 }
 
 
-def _save(fig: Any, path: Path) -> Path:
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-    return path
-
-
 def plot_report(report: Report, out_dir: str | Path) -> list[Path]:
     """Write power against time by mode, energy and power against distance, and the path.
 
     Returns:
         The PNG files written (a figure whose data the log lacks is left out).
     """
-    folder = Path(out_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(
-            f"{folder}: cannot create the plot folder: {exc.strerror or exc}"
-        ) from None
+    folder = plot_folder(out_dir)
     data, modes = report.data, report.modes
     if data is None:
         return []
@@ -66,7 +49,7 @@ def plot_report(report: Report, out_dir: str | Path) -> list[Path]:
         ax.set(xlabel="time, s", ylabel="power, W", title=f"{data.path}: power by mode")
         ax.legend(loc="best")
         ax.grid(alpha=0.3)
-        written.append(_save(fig, folder / f"{stem}_power_time.png"))
+        written.append(save_in_folder(fig, folder / f"{stem}_power_time.png"))
     track = data.track
     if track is not None and np.isfinite(track.p_enu_m[:, :2]).any() and np.isfinite(p_w).any():
         ok = np.isfinite(track.p_enu_m[:, 0]) & np.isfinite(track.p_enu_m[:, 1])
@@ -86,7 +69,7 @@ def plot_report(report: Report, out_dir: str | Path) -> list[Path]:
         bottom.legend(loc="best")
         for axis in (top, bottom):
             axis.grid(alpha=0.3)
-        written.append(_save(fig, folder / f"{stem}_energy_distance.png"))
+        written.append(save_in_folder(fig, folder / f"{stem}_energy_distance.png"))
     if track is not None and np.isfinite(track.p_enu_m[:, :2]).any():
         mode_t = modes.at(track.t_s) if modes is not None else np.array([""] * len(track.t_s))
         fig, ax = plt.subplots(figsize=(6, 6))
@@ -104,46 +87,37 @@ def plot_report(report: Report, out_dir: str | Path) -> list[Path]:
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(loc="best")
         ax.grid(alpha=0.3)
-        written.append(_save(fig, folder / f"{stem}_path.png"))
+        written.append(save_in_folder(fig, folder / f"{stem}_path.png"))
     return written
 
 
 def plot_compare(reports: list[Report], out_dir: str | Path) -> Path:
     """Write mean power and energy per metre per mode of several runs side by side."""
-    folder = Path(out_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(
-            f"{folder}: cannot create the plot folder: {exc.strerror or exc}"
-        ) from None
+    folder = plot_folder(out_dir)
     fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4))
     names = [Path(str(r.source["path"])).name for r in reports]
     x = np.arange(len(reports))
     width = 0.27
+    panels = (
+        (left, "mean_power_w", "mean power, W"),
+        (right, "energy_per_metre_j_m", "energy per metre, J/m"),
+    )
     for k, mode in enumerate(("rolling", "flying", "transition")):
-        power = [r.per_mode[mode].mean_power_w if mode in r.per_mode else None for r in reports]
-        per_m = [
-            r.per_mode[mode].energy_per_metre_j_m if mode in r.per_mode else None for r in reports
-        ]
-        left.bar(
-            x + k * width,
-            [np.nan if v is None else v for v in power],
-            width,
-            color=COLOURS[mode],
-            label=mode,
-        )
-        right.bar(
-            x + k * width,
-            [np.nan if v is None else v for v in per_m],
-            width,
-            color=COLOURS[mode],
-            label=mode,
-        )
-    for axis, label in ((left, "mean power, W"), (right, "energy per metre, J/m")):
+        for axis, field, _ in panels:
+            values = [
+                getattr(r.per_mode[mode], field) if mode in r.per_mode else None for r in reports
+            ]
+            axis.bar(
+                x + k * width,
+                [np.nan if v is None else v for v in values],
+                width,
+                color=COLOURS[mode],
+                label=mode,
+            )
+    for axis, _, label in panels:
         axis.set_xticks(x + width, names, rotation=20, ha="right")
         axis.set_ylabel(label)
         axis.grid(alpha=0.3, axis="y")
         axis.legend(loc="best")
     fig.tight_layout()
-    return _save(fig, folder / "compare.png")
+    return save_in_folder(fig, folder / "compare.png")

@@ -16,6 +16,7 @@ from matplotlib.patches import Polygon, Rectangle
 from numpy.typing import NDArray
 
 from rollocli.geometry import Box
+from rollocli.plotting.figure import save
 
 __all__ = ["plot_paths"]
 
@@ -87,7 +88,4 @@ def plot_paths(
     top.autoscale()
     top.set_aspect("equal")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save(fig, path)

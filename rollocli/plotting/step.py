@@ -10,6 +10,8 @@ mpl.use("Agg")
 import matplotlib.pyplot as plt
 from numpy.typing import ArrayLike
 
+from rollocli.plotting.figure import save
+
 __all__ = ["plot_step"]
 
 
@@ -45,7 +47,4 @@ def plot_step(
     )
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save(fig, path)

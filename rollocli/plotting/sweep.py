@@ -18,19 +18,9 @@ mpl.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from rollocli.errors import UsageError
+from rollocli.plotting.figure import plot_folder, save_in_folder
 
 __all__ = ["plot_sweep"]
-
-
-def _save(fig: Any, path: Path) -> Path:
-    try:
-        fig.savefig(path, dpi=110)
-    except OSError as exc:
-        raise UsageError(f"{path}: cannot write the plot: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
-    return path
 
 
 def plot_sweep(
@@ -46,12 +36,7 @@ def plot_sweep(
     Returns:
         The files written (none when no run reached its goal).
     """
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(
-            f"{out_dir}: cannot create the plot folder: {exc.strerror or exc}"
-        ) from None
+    plot_folder(out_dir)
     ok = [r for r in rows if r["status"] == "ok" and r["energy_per_metre_j_m"] is not None]
     written: list[Path] = []
     names = [g.group for g in reports]
@@ -66,7 +51,7 @@ def plot_sweep(
         ax.set_xticks(range(1, len(kept) + 1), [n for n, _ in kept], rotation=20, ha="right")
         ax.set(ylabel="energy per metre, J/m", title="energy per metre per group (every run)")
         fig.tight_layout()
-        written.append(_save(fig, out_dir / "energy_per_metre.png"))
+        written.append(save_in_folder(fig, out_dir / "energy_per_metre.png"))
     params: dict[str, list[tuple[Any, float, bool]]] = {}
     for r in rows:
         if r["status"] != "ok" or r["energy_j"] is None:
@@ -97,5 +82,5 @@ def plot_sweep(
         ax.legend()
         fig.tight_layout()
         safe = "".join(c if c.isalnum() or c in "._-" else "_" for c in name)
-        written.append(_save(fig, out_dir / f"energy_vs_{safe}.png"))
+        written.append(save_in_folder(fig, out_dir / f"energy_vs_{safe}.png"))
     return written
