@@ -100,6 +100,16 @@ def _too_big(path: str, field: str, what: str, value: float, bound: float) -> Co
     return ConfigError(path, field, f"expected at most {show(bound)} {what}, got {show(value)}")
 
 
+def _check_solid_count(path: str, count: int) -> None:
+    if count > MAX_SOLIDS:
+        raise ConfigError(
+            path,
+            "world",
+            f"expected at most {MAX_SOLIDS} solids (walls, boxes, obstacles and platforms), "
+            f"got {count}",
+        )
+
+
 def check_mission_data(data: Mapping[str, Any], path: str) -> None:
     """Count the solids of a parsed mission file before any of them is built.
 
@@ -114,13 +124,7 @@ def check_mission_data(data: Mapping[str, Any], path: str) -> None:
         for k in ("walls", "boxes", "obstacles", "platforms")
         if isinstance(v := world.get(k), list)
     )
-    if count > MAX_SOLIDS:
-        raise ConfigError(
-            path,
-            "world",
-            f"expected at most {MAX_SOLIDS} solids (walls, boxes, obstacles and platforms), "
-            f"got {count}",
-        )
+    _check_solid_count(path, count)
 
 
 def check_mission(mission: Mission, path: str) -> None:
@@ -161,13 +165,7 @@ def check_mission(mission: Mission, path: str) -> None:
         "platforms": world.platforms,
     }
     count = sum(len(g) for g in groups.values())
-    if count > MAX_SOLIDS:
-        raise ConfigError(
-            path,
-            "world",
-            f"expected at most {MAX_SOLIDS} solids (walls, boxes, obstacles and platforms), "
-            f"got {count}",
-        )
+    _check_solid_count(path, count)
     for key, solids in groups.items():
         for i, solid in enumerate(solids):
             numbers: dict[str, float] = {"height_m": solid.height_m, "base_m": solid.base_m}

@@ -15,7 +15,6 @@ autonomy's plan channels, the tuner's step channel and every reader take them fr
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Annotated, Literal
 
 from rollocli.recording.records import Record, Spread
@@ -92,11 +91,8 @@ Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
 
 
-@dataclass(frozen=True)
 class BatteryRecord(Record):
     """Battery pack as a power module reports it."""
-
-    SCHEMA_NAME = "rollo.Battery.v1"
 
     voltage_v: Annotated[float, "pack voltage, V"]
     current_a: Annotated[float | None, "current, A, positive discharging; null if unknown"]
@@ -104,20 +100,14 @@ class BatteryRecord(Record):
     soc: Annotated[float | None, "state of charge 0..1; null if unknown"]
 
 
-@dataclass(frozen=True)
 class ModeRecord(Record):
     """Mobility state of the hybrid mode manager."""
-
-    SCHEMA_NAME = "rollo.Mode.v1"
 
     mode: Annotated[MobilityMode, "the mode manager's state"]
 
 
-@dataclass(frozen=True)
 class StateRecord(Record):
     """Vehicle state: FLU body in the ENU world, quaternion scalar last."""
-
-    SCHEMA_NAME = "rollo.State.v1"
 
     p_world_m: Annotated[Vec3, "position, ENU world, m"]
     v_world_m_s: Annotated[Vec3, "velocity, ENU world, m/s"]
@@ -126,11 +116,8 @@ class StateRecord(Record):
     valid: Annotated[bool, "false while localization is lost"]
 
 
-@dataclass(frozen=True)
 class AttitudeTargetRecord(Record):
     """The set-point sent across the autopilot boundary."""
-
-    SCHEMA_NAME = "rollo.AttitudeTarget.v1"
 
     q_wb_xyzw: Annotated[Vec4, "desired attitude, body to world, x y z w"]
     throttle: Annotated[float, "collective thrust, 0..1 of full thrust"]
@@ -138,11 +125,8 @@ class AttitudeTargetRecord(Record):
     profile: Annotated[Literal["flying", "rolling"], "which attitude law the autopilot runs"]
 
 
-@dataclass(frozen=True)
 class MotionSetpointRecord(Record):
     """Position, velocity and acceleration the motion controller tracks."""
-
-    SCHEMA_NAME = "rollo.MotionSetpoint.v1"
 
     p_world_m: Annotated[Vec3, "position, ENU world, m"]
     v_world_m_s: Annotated[Vec3, "velocity, ENU world, m/s"]
@@ -151,69 +135,48 @@ class MotionSetpointRecord(Record):
     mode: Annotated[MobilityMode, "the mode the set-point is for"]
 
 
-@dataclass(frozen=True)
 class ControlTermsRecord(Record):
     """Controller internals: any named numbers (errors, P/I/D terms)."""
-
-    SCHEMA_NAME = "rollo.ControlTerms.v1"
 
     terms: Annotated[Mapping[str, float | None], Spread("a named number (null when not finite)")]
 
 
-@dataclass(frozen=True)
 class MotorsRecord(Record):
     """Rotor thrusts (after the motor lag) and the mixer's commands, N, rotors 0..3."""
-
-    SCHEMA_NAME = "rollo.Motors.v1"
 
     thrust_n: Annotated[Vec4, "actual rotor thrust, N"]
     command_n: Annotated[Vec4, "commanded rotor thrust, N"]
 
 
-@dataclass(frozen=True)
 class ImuRecord(Record):
     """Body-frame gyro and specific force."""
-
-    SCHEMA_NAME = "rollo.Imu.v1"
 
     gyro_body_rad_s: Annotated[Vec3, "angular rate, FLU body, rad/s"]
     accel_body_m_s2: Annotated[Vec3, "specific force, FLU body, m/s²"]
 
 
-@dataclass(frozen=True)
 class RangeRecord(Record):
     """One height-sensor sample."""
-
-    SCHEMA_NAME = "rollo.Range.v1"
 
     range_m: Annotated[float | None, "range, m; null when out of range"]
 
 
-@dataclass(frozen=True)
 class WheelsRecord(Record):
     """Wheel encoders, left then right."""
-
-    SCHEMA_NAME = "rollo.Wheels.v1"
 
     angle_rad: Annotated[Vec2, "accumulated wheel angle, rad"]
     rate_rad_s: Annotated[Vec2, "wheel rate, rad/s"]
 
 
-@dataclass(frozen=True)
 class EventRecord(Record):
     """Something that happened once: a mode change, a failure, a collision."""
-
-    SCHEMA_NAME = "rollo.Event.v1"
 
     kind: Annotated[str, "mode, failure, collision, supervisor, autonomy, ..."]
     text: Annotated[str, "what happened, one line"]
 
 
-@dataclass(frozen=True)
 class HybridPathRecord(Record):
     """The global planner's path: nodes with the mode each is reached in, and its estimates."""
-
-    SCHEMA_NAME = "rollo.HybridPath.v1"
 
     points_m: Annotated[tuple[tuple[float, ...], ...], "path nodes x, y, z, ENU world, m"]
     modes: Annotated[tuple[str, ...], "mode of each node"]
@@ -222,11 +185,8 @@ class HybridPathRecord(Record):
     planning_time_s: Annotated[float, "wall time the planner took, s"]
 
 
-@dataclass(frozen=True)
 class LocalPlanRecord(Record):
     """One local-planner cycle: the goal, each primitive's end point and cost, the chosen one."""
-
-    SCHEMA_NAME = "rollo.LocalPlan.v1"
 
     mode: Annotated[str, "mode the primitives were made for"]
     goal_m: Annotated[tuple[float, ...], "local goal, ENU world, m"]
@@ -236,11 +196,8 @@ class LocalPlanRecord(Record):
     best: Annotated[int, "index of the chosen primitive"]
 
 
-@dataclass(frozen=True)
 class TuneStepRecord(Record):
     """The set-point of a ``rollo tune step-response`` experiment, every controller cycle."""
-
-    SCHEMA_NAME = "rollo.TuneStep.v1"
 
     axis: Annotated[Literal["pitch", "velocity", "yaw", "altitude"], "the stepped axis"]
     setpoint: Annotated[float, "set-point in the axis's SI unit (rad, m/s, m)"]

@@ -58,19 +58,27 @@ class _Kind:
     width: int = 0
 
 
+@typing.dataclass_transform(frozen_default=True)
 @dataclasses.dataclass(frozen=True)
 class Record:
     """Base of every rollo channel's message.
 
-    Subclasses are frozen dataclasses that set ``SCHEMA_NAME`` (``rollo.<Name>.v<k>``); their
-    docstring's first line is the schema's description. A message changes only by a new schema
-    name (``.v2``): readers rely on the field names.
+    A subclass is made a frozen dataclass when it is defined, and its schema name follows from
+    its class name: ``class StateRecord(Record)`` is ``rollo.State.v1``. A message changes only
+    by a new schema name, ``class StateRecord2(Record, name="State", version=2)`` →
+    ``rollo.State.v2``: readers rely on the field names. The docstring's first paragraph is the
+    schema's description.
 
     Attributes:
         t_s: the run clock (simulated or vehicle time) of the sample, seconds.
     """
 
     SCHEMA_NAME: ClassVar[str] = ""
+
+    def __init_subclass__(cls, *, name: str = "", version: int = 1, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.SCHEMA_NAME = f"rollo.{name or cls.__name__.removesuffix('Record')}.v{version}"
+        dataclasses.dataclass(frozen=True)(cls)
 
     t_s: Annotated[float, "run clock of the sample, seconds (log time = clock zero + t_s)"]
 
