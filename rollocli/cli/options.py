@@ -10,15 +10,16 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import click
 
 from rollocli.config import DEFAULT_PROFILE
 
 __all__ = [
+    "AUTOPILOTS",
     "FINITE",
     "OUTPUTS_META_KEY",
     "POSITIVE",
@@ -28,6 +29,7 @@ __all__ = [
     "OutputFile",
     "PositiveFloat",
     "Seed",
+    "autopilot_option",
     "input_file",
     "json_option",
     "mobility_option",
@@ -38,6 +40,8 @@ __all__ = [
     "seed_option",
 ]
 
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 #: ``click.Context.meta`` key listing the files the command's :class:`OutputFile` options name.
 OUTPUTS_META_KEY = "rollo.output_files"
@@ -223,3 +227,20 @@ mobility_option = click.option(
     default=None,
     help="Override the mission's mobility.",
 )
+
+#: The flight stacks rollo speaks MAVLink with (:class:`rollocli.mavlink.Autopilot`'s values,
+#: spelled out here so that parsing a command line does not load pymavlink).
+AUTOPILOTS = ("px4", "ardupilot")
+
+
+def autopilot_option(
+    name: str, help_text: str, *, default: str | None = None
+) -> Callable[[_F], _F]:
+    """An option naming one of :data:`AUTOPILOTS` (``--autopilot``, ``--physics-for``)."""
+    return click.option(
+        name,
+        type=click.Choice(AUTOPILOTS),
+        default=default,
+        show_default=default is not None,
+        help=help_text,
+    )

@@ -9,7 +9,7 @@ from typing import Any
 
 import click
 
-from rollocli.cli.options import profile_option, seed_option
+from rollocli.cli.options import autopilot_option, profile_option, seed_option
 from rollocli.config import load_mission, load_profile
 
 __all__ = ["sitl"]
@@ -31,12 +31,10 @@ def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
     help="Where to serve, as pymavlink takes it: udpout:HOST:PORT (send to a client listening "
     "there), udpin:HOST:PORT or tcpin:HOST:PORT (wait for it).",
 )
-@click.option(
+@autopilot_option(
     "--autopilot",
-    type=click.Choice(["px4", "ardupilot"]),
+    "Whose semantics to speak: modes, arming, offboard/guided, land detector, streams.",
     default="px4",
-    show_default=True,
-    help="Whose semantics to speak: modes, arming, offboard/guided, land detector, streams.",
 )
 @profile_option
 @seed_option
@@ -65,11 +63,10 @@ def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
     metavar="S",
     help="Stop after S simulated seconds [default: run until Ctrl-C].",
 )
-@click.option(
+@autopilot_option(
     "--physics-for",
-    type=click.Choice(["px4", "ardupilot"]),
-    help="Be the physics of the real autopilot's SITL instead of emulating one: PX4's "
-    "simulator interface (PX4 connects to TCP 4560) or ArduPilot's JSON backend (UDP 9002).",
+    "Be the physics of the real autopilot's SITL instead of emulating one: PX4's simulator "
+    "interface (PX4 connects to TCP 4560) or ArduPilot's JSON backend (UDP 9002).",
 )
 @click.option(
     "--physics-endpoint",

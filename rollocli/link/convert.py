@@ -16,18 +16,15 @@ from numpy.typing import NDArray
 from rollocli.geometry.angles import wrap_pi
 from rollocli.geometry.frames import (
     enu_to_ned,
-    euler_from_quat_xyzw,
     flu_to_frd,
     frd_to_flu,
     ned_to_enu,
     quat_enu_flu_to_ned_frd_wxyz,
-    quat_from_euler_xyzw,
     quat_ned_frd_wxyz_to_enu_flu,
     quat_rotate_xyzw,
-    quat_wxyz_to_xyzw,
-    quat_xyzw_to_wxyz,
 )
 from rollocli.link.protocol import ATTITUDE_TARGET_IGNORE_BODY_RATES, Autopilot
+from rollocli.mavlink.fields import euler_ned_frd_from_enu_flu, quat_ned_frd_wxyz_from_euler
 from rollocli.mavlink.vocabulary import dialect
 from rollocli.vehicle import AttitudeTarget, BatteryReading, RangeReading, StateEstimate
 
@@ -41,6 +38,7 @@ __all__ = [
     "battery_from_battery_status",
     "battery_from_sys_status",
     "estimate_from_ned",
+    "euler_ned_frd_from_enu_flu",
     "quat_ned_frd_wxyz_from_euler",
     "range_from_distance_sensor",
     "ring_from_obstacle_distance",
@@ -100,17 +98,6 @@ def yaw_enu_to_ned(yaw_enu_rad: float) -> float:
 def yaw_ned_to_enu(yaw_ned_rad: float) -> float:
     """Heading NED → ENU (the map is its own inverse)."""
     return wrap_pi(math.pi / 2.0 - yaw_ned_rad)
-
-
-def quat_ned_frd_wxyz_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Vec:
-    """MAVLink ATTITUDE Euler angles (FRD in NED, Z-Y-X) as a w, x, y, z quaternion."""
-    return quat_xyzw_to_wxyz(quat_from_euler_xyzw(roll_rad, pitch_rad, yaw_rad))
-
-
-def euler_ned_frd_from_enu_flu(q_wb_xyzw: Sequence[float] | Vec) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (FRD in NED, Z-Y-X) of an ENU/FLU attitude, for VISION_POSITION_ESTIMATE."""
-    q_ned = quat_wxyz_to_xyzw(quat_enu_flu_to_ned_frd_wxyz(np.asarray(q_wb_xyzw, dtype=float)))
-    return euler_from_quat_xyzw(q_ned)
 
 
 def estimate_from_ned(

@@ -26,13 +26,14 @@ from contextlib import contextmanager
 from datetime import UTC, datetime
 from enum import Enum
 from pathlib import Path
-from types import FrameType, TracebackType
+from types import FrameType
 from typing import IO, Any
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
 from rollocli import __version__
+from rollocli.closing import Closing
 from rollocli.errors import RecordingError
 from rollocli.geometry import Box
 from rollocli.recording import channels as ch
@@ -146,7 +147,7 @@ def _encode(payload: Mapping[str, Any]) -> bytes:
     return text.encode()
 
 
-class Recorder(Sink):
+class Recorder(Closing, Sink):
     """Write one rollo run to an MCAP file.
 
     Use it as a context manager; leaving the block writes the summary and footer even when an
@@ -250,17 +251,6 @@ class Recorder(Sink):
         return self._zero_ns
 
     # --- lifecycle --------------------------------------------------------------------------
-
-    def __enter__(self) -> Recorder:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def closed(self) -> bool:

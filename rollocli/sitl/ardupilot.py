@@ -219,17 +219,13 @@ class ArduCopterStack(FlightStack):
             self.position_cmd = None
         self._climb_init()
 
-    def takeoff(self, t_s: float, altitude_m: float) -> Outcome:
-        """MAV_CMD_NAV_TAKEOFF: only in GUIDED, armed and ``land_complete``
-        (``Mode::do_user_takeoff``); then holds at ``altitude_m`` above home."""
+    def _takeoff(self, t_s: float, above_home_m: float) -> Outcome:
+        """Only in GUIDED and ``land_complete`` (``Mode::do_user_takeoff``); then holds at
+        ``above_home_m`` above home."""
         del t_s
-        if not self.armed:
-            return Outcome(MavResult.DENIED, "Takeoff denied: disarmed")
-        if not math.isfinite(altitude_m) or altitude_m <= 0.0:
-            return Outcome(MavResult.DENIED, "Takeoff denied: bad altitude")
         if self.mode.name != "GUIDED" or not self.land_complete:
             return Outcome(MavResult.FAILED, "Takeoff refused: not GUIDED on the ground")
-        self._takeoff_z_m = self.home_z_m + altitude_m
+        self._takeoff_z_m = self.home_z_m + above_home_m
         self.attitude_cmd = None
         est = self._estimate()
         if est is not None:
@@ -245,9 +241,7 @@ class ArduCopterStack(FlightStack):
             return
         self._use_thrust = (int(self.params["GUID_OPTIONS"]) & 8) != 0
         self._takeoff_z_m = None
-        self.attitude_cmd = cmd
-        self.position_cmd = None
-        self._last_setpoint_s = cmd.t_s
+        self._take_attitude(cmd)
 
     def _takes_position(self) -> bool:
         """Position targets are taken in GUIDED only (not GUIDED_NOGPS)."""

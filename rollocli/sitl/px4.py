@@ -176,15 +176,13 @@ class Px4Stack(FlightStack):
         else:
             self._takeoff_z_m = None
 
-    def takeoff(self, t_s: float, altitude_m: float) -> Outcome:
-        """MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to ``altitude_m`` above home (NaN: MIS_TAKEOFF_ALT),
-        then AUTO.LOITER there."""
-        if not self.armed:
-            return Outcome(MavResult.DENIED, "Takeoff denied: disarmed")
-        rel = altitude_m if math.isfinite(altitude_m) else self.params["MIS_TAKEOFF_ALT"]
-        if not math.isfinite(rel) or rel <= 0.0:
-            return Outcome(MavResult.DENIED, "Takeoff denied: bad altitude")
-        self._takeoff_z_m = self.home_z_m + rel
+    def _takeoff_altitude_m(self, altitude_m: float) -> float:
+        """NaN means MIS_TAKEOFF_ALT."""
+        return altitude_m if math.isfinite(altitude_m) else self.params["MIS_TAKEOFF_ALT"]
+
+    def _takeoff(self, t_s: float, above_home_m: float) -> Outcome:
+        """AUTO.TAKEOFF to ``above_home_m`` above home, then AUTO.LOITER there."""
+        self._takeoff_z_m = self.home_z_m + above_home_m
         self._switch(t_s, self.mode_by_name("AUTO.TAKEOFF"))
         return Outcome(MavResult.ACCEPTED)
 
@@ -196,9 +194,7 @@ class Px4Stack(FlightStack):
         (``mavlink_receiver.cpp`` publishes ``offboard_control_mode``) and flies it in OFFBOARD."""
         if self.attitude_cmd is None or self.position_cmd is not None:
             self._flying.reset()
-        self.attitude_cmd = cmd
-        self.position_cmd = None
-        self._last_setpoint_s = cmd.t_s
+        self._take_attitude(cmd)
 
     def _external(self, t_s: float, est: StateEstimate) -> ModeOutput:
         if self.position_cmd is not None:

@@ -37,16 +37,12 @@ import numpy as np
 from rollocli.errors import LinkError
 from rollocli.geometry.frames import (
     enu_to_ned,
-    euler_from_quat_xyzw,
     flu_to_frd,
     frd_to_flu,
     ned_to_enu,
     quat_enu_flu_to_ned_frd_wxyz,
-    quat_from_euler_xyzw,
     quat_ned_frd_wxyz_to_enu_flu,
     quat_rotate_xyzw,
-    quat_wxyz_to_xyzw,
-    quat_xyzw_to_wxyz,
     yaw_from_quat_xyzw,
 )
 from rollocli.mavlink import (
@@ -57,6 +53,7 @@ from rollocli.mavlink import (
     msg_id,
     open_mavlink,
 )
+from rollocli.mavlink.fields import attitude_ned_frd, quat_ned_frd_wxyz_from_euler
 from rollocli.sitl.ardupilot import ArduCopterStack
 from rollocli.sitl.modes import Behaviour
 from rollocli.sitl.params import ParamTable
@@ -312,12 +309,6 @@ class MavlinkPlant(ThreadedServer):
     def _release(self) -> None:
         self._conn.close()
 
-    def __enter__(self) -> MavlinkPlant:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
     # ------------------------------------------------------------------ control from Python
     def status(self) -> SitlStatus:
         """Return the latest snapshot (safe from any thread)."""
@@ -366,7 +357,7 @@ class MavlinkPlant(ThreadedServer):
             mode=self.stack.mode.name,
             armed=self.stack.armed,
             landed_state=self.stack.landed_state.name,
-            p_world_m=(float(p[0]), float(p[1]), float(p[2])),
+            p_world_m=_vec3(p),
             throttle=self.stack.last_throttle,
             power_w=self.plant.electrical_power_w(),
             voltage_v=battery.voltage_v if battery is not None else math.nan,
@@ -503,32 +494,16 @@ class MavlinkPlant(ThreadedServer):
         est = self.plant.estimate()
         if est is None:
             est = self.plant.truth()
-        q_wxyz = quat_enu_flu_to_ned_frd_wxyz(est.q_wb_xyzw)
-        euler = euler_from_quat_xyzw(quat_wxyz_to_xyzw(q_wxyz))
+        q_wxyz, euler = attitude_ned_frd(est.q_wb_xyzw)
         return q_wxyz, euler, flu_to_frd(est.w_body_rad_s)
 
     def _send_attitude(self) -> None:
         _, (roll, pitch, yaw), w = self._attitude_ned()
-        self._send(
-            self._mav.attitude_encode(
-                self._time_boot_ms(), roll, pitch, yaw, float(w[0]), float(w[1]), float(w[2])
-            )
-        )
+        self._send(self._mav.attitude_encode(self._time_boot_ms(), roll, pitch, yaw, *_vec3(w)))
 
     def _send_attitude_quaternion(self) -> None:
         q, _, w = self._attitude_ned()
-        self._send(
-            self._mav.attitude_quaternion_encode(
-                self._time_boot_ms(),
-                float(q[0]),
-                float(q[1]),
-                float(q[2]),
-                float(q[3]),
-                float(w[0]),
-                float(w[1]),
-                float(w[2]),
-            )
-        )
+        self._send(self._mav.attitude_quaternion_encode(self._time_boot_ms(), *_vec4(q), *_vec3(w)))
 
     def _send_local_position(self) -> None:
         est = self.plant.estimate()
@@ -536,17 +511,7 @@ class MavlinkPlant(ThreadedServer):
             return
         p = enu_to_ned(est.p_world_m)
         v = enu_to_ned(est.v_world_m_s)
-        self._send(
-            self._mav.local_position_ned_encode(
-                self._time_boot_ms(),
-                float(p[0]),
-                float(p[1]),
-                float(p[2]),
-                float(v[0]),
-                float(v[1]),
-                float(v[2]),
-            )
-        )
+        self._send(self._mav.local_position_ned_encode(self._time_boot_ms(), *_vec3(p), *_vec3(v)))
 
     def _send_odometry(self) -> None:
         est = self.plant.estimate()
@@ -564,16 +529,10 @@ class MavlinkPlant(ThreadedServer):
                 int(self.scheduler.time_s * 1e6),
                 _mav.MAV_FRAME_LOCAL_NED,
                 _mav.MAV_FRAME_BODY_FRD,
-                float(p[0]),
-                float(p[1]),
-                float(p[2]),
+                *_vec3(p),
                 [float(c) for c in q],
-                float(v_body_frd[0]),
-                float(v_body_frd[1]),
-                float(v_body_frd[2]),
-                float(w[0]),
-                float(w[1]),
-                float(w[2]),
+                *_vec3(v_body_frd),
+                *_vec3(w),
                 unknown,
                 unknown,
                 0,
@@ -591,12 +550,8 @@ class MavlinkPlant(ThreadedServer):
         self._send(
             self._mav.highres_imu_encode(
                 int(self.scheduler.time_s * 1e6),
-                float(a[0]),
-                float(a[1]),
-                float(a[2]),
-                float(g[0]),
-                float(g[1]),
-                float(g[2]),
+                *_vec3(a),
+                *_vec3(g),
                 0.0,
                 0.0,
                 0.0,
@@ -821,7 +776,7 @@ class MavlinkPlant(ThreadedServer):
             if not np.all(np.isfinite(q)) or not 0.5 < float(np.linalg.norm(q)) < 1.5:
                 return
             e = quat_ned_frd_wxyz_to_enu_flu(q)
-            q_xyzw = (float(e[0]), float(e[1]), float(e[2]), float(e[3]))
+            q_xyzw = _vec4(e)
         thrust = None if mask & 64 else float(msg.thrust)
         if thrust is not None and not math.isfinite(thrust):
             return
@@ -850,7 +805,7 @@ class MavlinkPlant(ThreadedServer):
         p, v, a = ned_to_enu(ned_p), ned_to_enu(ned_v), ned_to_enu(ned_a)
         yaw = None
         if not mask & 1024 and math.isfinite(msg.yaw):
-            q_ned = quat_xyzw_to_wxyz(quat_from_euler_xyzw(0.0, 0.0, float(msg.yaw)))
+            q_ned = quat_ned_frd_wxyz_from_euler(0.0, 0.0, float(msg.yaw))
             yaw = yaw_from_quat_xyzw(quat_ned_frd_wxyz_to_enu_flu(q_ned))
         yaw_rate = None
         if not mask & 2048 and math.isfinite(msg.yaw_rate):
@@ -858,9 +813,9 @@ class MavlinkPlant(ThreadedServer):
         self._setpoints += 1
         cmd = PositionCommand(
             self.scheduler.time_s,
-            (float(p[0]), float(p[1]), float(p[2])),
-            (float(v[0]), float(v[1]), float(v[2])),
-            (float(a[0]), float(a[1]), float(a[2])),
+            _vec3(p),
+            _vec3(v),
+            _vec3(a),
             yaw,
             yaw_rate,
         )
@@ -905,6 +860,16 @@ class MavlinkPlant(ThreadedServer):
 def _param_id(raw: Any) -> str:
     text = raw.decode(errors="ignore") if isinstance(raw, bytes) else str(raw)
     return text.split("\x00", 1)[0]
+
+
+def _vec3(v: Any) -> tuple[float, float, float]:
+    """The first three components of ``v`` as Python floats (MAVLink fields, commands)."""
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def _vec4(v: Any) -> tuple[float, float, float, float]:
+    """The four components of a quaternion ``v`` as Python floats."""
+    return float(v[0]), float(v[1]), float(v[2]), float(v[3])
 
 
 def _conj(q: Any) -> tuple[float, float, float, float]:

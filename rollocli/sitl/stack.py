@@ -207,9 +207,26 @@ class FlightStack(abc.ABC):
     def landed(self) -> bool:
         """Whether the autopilot thinks it is landed."""
 
-    @abc.abstractmethod
     def takeoff(self, t_s: float, altitude_m: float) -> Outcome:
-        """MAV_CMD_NAV_TAKEOFF (param7: altitude above home, m)."""
+        """MAV_CMD_NAV_TAKEOFF (param7: altitude above home, m).
+
+        Both autopilots answer DENIED while disarmed or to an altitude that is not a positive
+        number; what they do then is :meth:`_takeoff`.
+        """
+        if not self.armed:
+            return Outcome(MavResult.DENIED, "Takeoff denied: disarmed")
+        above_home_m = self._takeoff_altitude_m(altitude_m)
+        if not math.isfinite(above_home_m) or above_home_m <= 0.0:
+            return Outcome(MavResult.DENIED, "Takeoff denied: bad altitude")
+        return self._takeoff(t_s, above_home_m)
+
+    def _takeoff_altitude_m(self, altitude_m: float) -> float:
+        """The take-off altitude above home that param7 asks for (PX4: NaN is its default)."""
+        return altitude_m
+
+    @abc.abstractmethod
+    def _takeoff(self, t_s: float, above_home_m: float) -> Outcome:
+        """Take off, armed, to a valid altitude above home (or refuse, as the autopilot does)."""
 
     @abc.abstractmethod
     def on_attitude(self, cmd: AttitudeCommand) -> None:
@@ -224,6 +241,12 @@ class FlightStack(abc.ABC):
             self._pos_target = None
         self.position_cmd = cmd
         self.attitude_cmd = None
+        self._last_setpoint_s = cmd.t_s
+
+    def _take_attitude(self, cmd: AttitudeCommand) -> None:
+        """Fly ``cmd`` from now on (the position target is dropped); it is the latest set-point."""
+        self.attitude_cmd = cmd
+        self.position_cmd = None
         self._last_setpoint_s = cmd.t_s
 
     def _takes_position(self) -> bool:

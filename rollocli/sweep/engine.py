@@ -21,12 +21,12 @@ import uuid
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from types import TracebackType
-from typing import Any
+from typing import Any, Self
 
 import dask
 from distributed import Client, Future, LocalCluster, as_completed
 
+from rollocli.closing import Closing
 from rollocli.sweep.errors import SweepError
 
 __all__ = ["Engine", "Finished", "default_workers"]
@@ -54,7 +54,7 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-class Engine:
+class Engine(Closing):
     """A Dask cluster to map a function over keyed inputs, as a context manager.
 
     Args:
@@ -86,7 +86,7 @@ class Engine:
         # the same run still finishing on a worker, and Dask keys must not collide with it.
         self._token = uuid.uuid4().hex[:8]
 
-    def __enter__(self) -> Engine:
+    def __enter__(self) -> Self:
         config = {
             "distributed.scheduler.allowed-failures": self._allowed_failures,
             # One task per single-threaded worker at a time: a worker that dies takes down
@@ -117,14 +117,6 @@ class Engine:
             msg = f"cannot start or reach the Dask scheduler ({where}): {exc}"
             raise SweepError(msg) from None
         return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
     @property
     def address(self) -> str:

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import threading
 
+from rollocli.closing import Closing
+
 __all__ = ["ThreadedServer"]
 
 
-class ThreadedServer:
+class ThreadedServer(Closing):
     """Start, stop and close a serving loop run in a daemon thread.
 
     Subclasses set ``_thread``, ``_stop`` and ``_closed`` in their constructor and give
