@@ -12,6 +12,7 @@ from rollocli.control.flying import FlyingController, FlyingSetpoint, FlyingTerm
 from rollocli.control.modes import ModeManager
 from rollocli.control.rolling import RollingController, RollingTerms
 from rollocli.control.setpoint import MotionSetpoint
+from rollocli.control.takeoff import TakeoffRamp
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.vehicle import AttitudeTarget, Mode, StateEstimate
 
@@ -56,6 +57,7 @@ class HybridController:
         self._rolling = RollingController(
             profile, reverse_when_behind=reverse_when_behind, thrust_mode=rolling_thrust_mode
         )
+        self._takeoff = TakeoffRamp(profile)
         self._yaw_hold_rad: float | None = None
         self._last_terms: RollingTerms | FlyingTerms | None = None
 
@@ -124,9 +126,14 @@ class HybridController:
         flying_sp = self._modes.transition_setpoint(t_s, state)
         if flying_sp is None:
             flying_sp = self._flying_setpoint(setpoint, state)
+        taking_off = mode is Mode.TAKING_OFF  # the ramp shapes it (control/takeoff.py)
+        if taking_off:
+            flying_sp = self._takeoff.setpoint(t_s, flying_sp, state, clearance_down_m)
+        else:
+            self._takeoff.reset()
         target = self._flying.update(t_s, flying_sp, state)
         self._last_terms = self._flying.last_terms
-        return target
+        return self._takeoff.limit(target) if taking_off else target
 
     def _flying_setpoint(self, setpoint: MotionSetpoint, state: StateEstimate) -> FlyingSetpoint:
         if setpoint.yaw_rad is not None:

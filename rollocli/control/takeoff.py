@@ -1,0 +1,164 @@
+"""The take-off ramp: lift off from the hover throttle, and arrive at the take-off height slowly.
+
+Why: the take-off used to hand the flying cascade a z reference running up at
+``takeoff_climb_rate_m_s`` from the first step. On the ground the velocity error is the whole climb
+rate, so the first set-point asked for ``m (g + k_v · 1 m/s)`` — 0.93 throttle where 0.66 hovers in
+``rollo sim``, ≈ 1.0 for a second on PX4 SIH, whose hover throttle differs from the profile's
+(issue 15, item 12: 2.55 m reached for a 0.55 m hop). And the climb reached the end of the
+take-off at the full climb rate, which the cascade then had to brake: 0.14 m above the flight
+height in ``rollo sim``.
+
+What it does instead, in the manner of PX4's ``TakeoffHandling`` (``mc_pos_control/Takeoff``,
+which ramps the upward velocity limit from the value that gives zero thrust over MPC_TKO_RAMP_T):
+
+* a throttle ceiling that starts at the hover throttle — the autopilot's own, MPC_THR_HOVER or
+  MOT_THST_HOVER, when ``rollo fly`` read it; the profile's otherwise — and rises linearly over
+  :attr:`TakeoffShape.ramp_s` to ``hover · (1 + max_accel / g)``: the vehicle lifts as soon as
+  the thrust passes its weight, never with more than ``max_accel`` to spare;
+* a vertical velocity set-point instead of a running z reference: the climb rate, reduced near
+  the take-off height so that the speed left when the take-off ends (down clearance above
+  ``takeoff_clearance_m``) is :attr:`TakeoffShape.end_speed_m_s`:
+  ``v = clip(sqrt(v_end² + 2 a_brake d), v_end, climb rate)`` with ``d`` the clearance still to
+  climb.
+
+A take-off that starts in the air (a landing turned back) is not capped: the ceiling would drop it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rollocli.config import GRAVITY_M_S2, Profile
+from rollocli.control.flying import FlyingSetpoint
+from rollocli.errors import ConfigError
+from rollocli.vehicle import AttitudeTarget, StateEstimate
+
+__all__ = ["TakeoffRamp", "TakeoffShape", "profile_with_hover"]
+
+
+@dataclass(frozen=True)
+class TakeoffShape:
+    """How a take-off rises (module constants, not profile gains: they shape, they do not tune).
+
+    Attributes:
+        ramp_s: the throttle ceiling rises from hover to its top over this time.
+        max_accel_m_s2: the ceiling's top, as the upward acceleration it allows above hover.
+        brake_accel_m_s2: the deceleration the climb plans for towards the take-off height.
+        end_speed_m_s: the climb speed left when the take-off ends.
+    """
+
+    ramp_s: float = 0.5
+    max_accel_m_s2: float = 2.5
+    brake_accel_m_s2: float = 1.0
+    end_speed_m_s: float | None = None
+
+
+class TakeoffRamp:
+    """Shape one take-off at a time (see the module).
+
+    Args:
+        profile: the vehicle (take-off clearance and climb rate, wheel radius, hover throttle).
+        hover_throttle: the throttle that hovers this vehicle (the autopilot's measured value);
+            None takes the profile's.
+        shape: the ramp's constants.
+    """
+
+    def __init__(
+        self,
+        profile: Profile,
+        hover_throttle: float | None = None,
+        shape: TakeoffShape | None = None,
+    ) -> None:
+        self.shape = shape or TakeoffShape()
+        self.hover_throttle = profile.hover_throttle if hover_throttle is None else hover_throttle
+        self._cfg = profile.controller.mode
+        self._ground_clearance_m = (
+            profile.wheels.radius_m + 2 * self._cfg.landed_clearance_tolerance_m
+        )
+        self._t0_s: float | None = None
+        self._z0_m = 0.0
+        self._from_ground = True
+
+    @property
+    def active(self) -> bool:
+        """Whether a take-off is being shaped."""
+        return self._t0_s is not None
+
+    def reset(self) -> None:
+        """The take-off is over (or never began): the next one starts a new ramp."""
+        self._t0_s = None
+
+    def _start(self, t_s: float, state: StateEstimate, clearance_m: float | None) -> None:
+        self._t0_s = t_s
+        self._z0_m = float(state.p_world_m[2])
+        self._from_ground = clearance_m is None or clearance_m <= self._ground_clearance_m
+
+    def setpoint(
+        self,
+        t_s: float,
+        sp: FlyingSetpoint,
+        state: StateEstimate,
+        clearance_down_m: float | None,
+    ) -> FlyingSetpoint:
+        """The take-off's set-point: ``sp``'s x, y and heading, z by velocity (see the module)."""
+        if self._t0_s is None:
+            self._start(t_s, state, clearance_down_m)
+        if clearance_down_m is not None:
+            left_m = self._cfg.takeoff_clearance_m - clearance_down_m
+        else:
+            left_m = self._cfg.takeoff_clearance_m - (float(state.p_world_m[2]) - self._z0_m)
+        s = self.shape
+        speed = self._cfg.takeoff_climb_rate_m_s * self._rise(t_s)
+        if s.end_speed_m_s is not None:
+            v_end = s.end_speed_m_s
+            braking = math.sqrt(v_end**2 + 2.0 * s.brake_accel_m_s2 * max(left_m, 0.0))
+            speed = min(speed, max(braking, v_end))
+        p = np.array(sp.p_world_m, dtype=float)
+        p[2] = math.nan
+        v = np.array(sp.v_world_m_s, dtype=float)
+        v[2] = speed
+        return dataclasses.replace(sp, p_world_m=p, v_world_m_s=v)
+
+    def _rise(self, t_s: float) -> float:
+        """How far up the ramp (0 at the start of a take-off from the ground, then 1)."""
+        if self._t0_s is None or not self._from_ground or self.shape.ramp_s <= 0:
+            return 1.0
+        return min(max(t_s - self._t0_s, 0.0) / self.shape.ramp_s, 1.0)
+
+    def ceiling(self, t_s: float) -> float:
+        """The throttle allowed ``t_s`` into the take-off (1.0 when not capped)."""
+        if self._t0_s is None or not self._from_ground:
+            return 1.0
+        top = self._rise(t_s) * self.shape.max_accel_m_s2 / GRAVITY_M_S2
+        return min(1.0, self.hover_throttle * (1.0 + top))
+
+    def limit(self, target: AttitudeTarget) -> AttitudeTarget:
+        """The cascade's target with its throttle under the ceiling (attitude unchanged)."""
+        top = self.ceiling(target.t_s)
+        if target.throttle <= top:
+            return target
+        return dataclasses.replace(target, throttle=top)
+
+
+def profile_with_hover(profile: Profile, hover_throttle: float) -> Profile:
+    """The profile as the autopilot measured the vehicle: full thrust is weight / hover throttle.
+
+    rollo's throttle is thrust over the profile's full thrust, so a profile whose hover throttle is
+    not the vehicle's asks the wrong thrust everywhere — at the take-off most visibly (issue 15,
+    item 12). The autopilot's hover throttle (PX4 MPC_THR_HOVER, ArduPilot MOT_THST_HOVER, which
+    it learns) is the vehicle's; scaling the profile's full thrust to it makes every throttle
+    rollo sends the autopilot's own normalisation, as PX4's position controller does with it.
+
+    Raises:
+        ConfigError: ``hover_throttle`` is not in (0, 1).
+    """
+    where, field = f"profile {profile.name!r}", "hover throttle (the autopilot's)"
+    if not 0.0 < hover_throttle < 1.0:
+        raise ConfigError(where, field, f"expected a value in (0, 1), got {hover_throttle:g}")
+    full_n = profile.weight_n / hover_throttle
+    rotors = dataclasses.replace(profile.rotors, max_thrust_total_n=full_n)
+    return dataclasses.replace(profile, rotors=rotors)
