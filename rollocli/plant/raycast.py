@@ -100,42 +100,39 @@ class BoxRaycaster:
         distance = np.sqrt(np.einsum("ij,ij->i", gap, gap))
         # A margin far above rounding, so that a pair skipped could never have won by an ulp.
         reach = distance * (1.0 + 1e-9) + 1e-9
+        dx_all = np.ascontiguousarray(d[:, 0])
+        dy_all = np.ascontiguousarray(d[:, 1])
+        # fmin/fmax ignore the NaN of 0·inf (a ray parallel to and on a slab face).
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_z = 1.0 / d[:, 2]
-        for b in np.argsort(distance, kind="stable"):
-            if reach[b] > max_range_m:
-                break
-            rays = np.flatnonzero(best > reach[b])
-            if rays.shape[0] == 0:
-                continue
-            dr = d[rays]
-            dx = cos[b] * dr[:, 0] + sin[b] * dr[:, 1]
-            dy = -sin[b] * dr[:, 0] + cos[b] * dr[:, 1]
-            near_x, far_x = _slab(ox[b], dx, half[b, 0])
-            near_y, far_y = _slab(oy[b], dy, half[b, 1])
-            near_z, far_z = _slab_inv(rel[b, 2], inv_z[rays], half[b, 2])
-            # fmin/fmax ignore the NaN of 0·inf (a ray parallel to and on a slab face).
-            t_near = np.fmax(np.fmax(near_x, near_y), near_z)
-            t_far = np.fmin(np.fmin(far_x, far_y), far_z)
-            hit = (t_far >= t_near) & (t_far >= 0.0)
-            t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
-            best[rays] = np.minimum(best[rays], t)
+            for b in np.argsort(distance, kind="stable"):
+                if reach[b] > max_range_m:
+                    break
+                rays = np.flatnonzero(best > reach[b])
+                if rays.shape[0] == 0:
+                    continue
+                d0 = dx_all.take(rays)
+                d1 = dy_all.take(rays)
+                dx = cos[b] * d0 + sin[b] * d1
+                dy = -sin[b] * d0 + cos[b] * d1
+                near_x, far_x = _slab(ox[b], 1.0 / dx, half[b, 0])
+                near_y, far_y = _slab(oy[b], 1.0 / dy, half[b, 1])
+                near_z, far_z = _slab(rel[b, 2], inv_z.take(rays), half[b, 2])
+                t_near = np.fmax(np.fmax(near_x, near_y), near_z)
+                t_far = np.fmin(np.fmin(far_x, far_y), far_z)
+                hit = (t_far >= t_near) & (t_far >= 0.0)
+                t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
+                best[rays] = np.minimum(best.take(rays), t)
         return best
 
 
 def _slab(
-    o: float, d: NDArray[np.float64], half: float
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Entry and exit parameters of rays o + t d through the slab |x| <= half."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return _slab_inv(o, 1.0 / d, half)
-
-
-def _slab_inv(
     o: float, inv: NDArray[np.float64], half: float
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`_slab` given the directions' reciprocals ``inv``."""
-    with np.errstate(invalid="ignore"):
-        t1 = (-half - o) * inv
-        t2 = (half - o) * inv
+    """Entry and exit parameters of rays o + t d through the slab |x| <= half, given 1 / d.
+
+    Call under ``np.errstate(invalid="ignore")`` (0 · inf is NaN for a ray on a slab face).
+    """
+    t1 = (-half - o) * inv
+    t2 = (half - o) * inv
     return np.fmin(t1, t2), np.fmax(t1, t2)
