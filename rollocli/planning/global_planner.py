@@ -222,12 +222,13 @@ def astar(
             break
         gu = g[u]
         layer, cell = divmod(u, plane)
+        two_wu = 2.0 + wu  # (2 + w_u) + w_v, in this order, as each edge's cost has it
         for du, k in moves[layer]:
             v = u + du
             wv = w[v]
             if wv == INF:
                 continue
-            ng = gu + k * (2.0 + wu + wv)
+            ng = gu + k * (two_wu + wv)
             if ng < g[v]:
                 g[v] = ng
                 parent[v] = u
@@ -255,7 +256,7 @@ def astar(
             v = u + plane
             wv = w[v]
             if wv != INF:
-                ng = gu + climb[layer] * (2.0 + wu + wv)
+                ng = gu + climb[layer] * (two_wu + wv)
                 if ng < g[v]:
                     g[v] = ng
                     parent[v] = u
@@ -264,7 +265,7 @@ def astar(
             v = u - plane
             wv = w[v]
             if wv != INF:
-                ng = gu + descend[layer - 1] * (2.0 + wu + wv)
+                ng = gu + descend[layer - 1] * (two_wu + wv)
                 if ng < g[v]:
                     g[v] = ng
                     parent[v] = u

@@ -150,7 +150,7 @@ class ObstaclePoints:
             keep &= pts[:, 2] > min_z_m
         if max_z_m is not None:
             keep &= pts[:, 2] < max_z_m
-        pts = pts[keep]
+        pts = pts[np.flatnonzero(keep)]
         if pts.shape[0] == 0:
             return cls(pts, None, z_scale)
         # One point per 5 cm cell (the first, a real return): a wall a metre away holds a
@@ -309,7 +309,9 @@ class LocalPlanner:
                 ci = ci[local_map.contains_index(ci)]
                 vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
                 ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
-                voxels = voxels[~np.isin(vkey, ckey)]
+                has_point = np.zeros(local_map.size, dtype=bool)  # np.isin by a lookup table
+                has_point[ckey] = True
+                voxels = voxels[np.flatnonzero(~has_point[vkey])]
         z_scale = 1.0 if mode is Mode.ROLLING else self.radius_m(mode) / self.half_height_m()
         return ObstaclePoints.build(cloud, voxels, p, crop, min_z, max_z, z_scale)
 
