@@ -233,6 +233,8 @@ class LocalPlanner:
         """Precompute the arcs and the polynomial weights at the query times."""
         self.options = options or LocalPlannerOptions()
         self.envelope = VehicleEnvelope.from_profile(profile)
+        #: Share of the last flying cycle's query points with an obstacle near (a cost hint only).
+        self._near_fraction = 0.0
         o = self.options
         span = math.radians(o.azimuth_span_deg)
         self._azimuths = np.linspace(-span, span, o.azimuth_count)
@@ -434,16 +436,24 @@ class LocalPlanner:
         bound = math.hypot(o.buffer_m, (H + max(o.buffer_m - R, 0.0)) * s) + 1e-9
         qs = q * np.array([1.0, 1.0, s])
         out = np.full(q.shape[0], np.inf)
-        # Most query points have nothing within the bound: one nearest-point query finds them.
-        near, _ = obstacles.tree.query(qs, k=1, distance_upper_bound=bound)
-        some = np.flatnonzero(np.isfinite(near))
-        if some.shape[0] == 0:
-            return out
+        # In the open most query points have nothing within the bound: one nearest-point query
+        # finds them. In a corridor nearly all have, and that query is skipped (the candidates'
+        # query finds nothing for the others just the same); the last cycle tells which.
+        if self._near_fraction > 0.5:
+            some = np.arange(q.shape[0])
+        else:
+            near, _ = obstacles.tree.query(qs, k=1, distance_upper_bound=bound)
+            some = np.flatnonzero(np.isfinite(near))
+            self._near_fraction = some.shape[0] / max(q.shape[0], 1)
+            if some.shape[0] == 0:
+                return out
         n = obstacles.points_m.shape[0]
         k = min(_CANDIDATES, n)
         _, idx = obstacles.tree.query(qs[some], k=k, distance_upper_bound=bound)
         idx = np.asarray(idx).reshape(some.shape[0], k)
         valid = idx < n
+        if self._near_fraction > 0.5:
+            self._near_fraction = float(valid[:, 0].mean()) if valid.shape[0] else 0.0
         rel = obstacles.points_m[np.where(valid, idx, 0)] - q[some, None, :]
         gap = np.maximum(np.hypot(rel[..., 0], rel[..., 1]) - R, np.abs(rel[..., 2]) - H)
         d = np.where(valid, R + gap, np.inf).min(axis=1)
