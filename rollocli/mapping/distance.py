@@ -133,65 +133,115 @@ class MapView:
         if "distance_m" in self.__dict__:
             d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]]
         else:
-            d = surface_distance_m(m, c.reshape(-1, 3), self._surface).reshape(c.shape[:-1])
+            d = surface_distance_m(m, c.reshape(-1, 3)).reshape(c.shape[:-1])
         return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
 
-    @functools.cached_property
-    def _surface(self) -> _Surface:
-        return _Surface.of(self.occupancy)
+
+#: How far around the query points (voxels, x and y) :func:`surface_distance_m` looks first.
+_CROP_VOXELS = 16
 
 
 @dataclass(frozen=True)
 class _Surface:
-    """The obstacle voxels of a grid with a free 6-neighbour, and a k-d tree over their indices.
+    """The obstacle voxels of a block of a grid with a free 6-neighbour, and a k-d tree over them.
 
     The nearest obstacle voxel to a free voxel always has a free neighbour (its neighbour one step
     towards the free voxel is nearer, so it is not an obstacle), so these are the only candidates.
+    The block spans x ``lo[0]:hi[0]``, y ``lo[1]:hi[1]`` and every layer; outside it counts as
+    obstacle when telling the surface (the step towards a query inside the block stays inside).
     """
 
     obstacle: NDArray[np.bool_]
     indices: NDArray[np.intp]
     tree: cKDTree | None
+    lo: tuple[int, int]
+    hi: tuple[int, int]
 
     @classmethod
-    def of(cls, m: OccupancyMap) -> _Surface:
-        obstacle = m.obstacle_mask()
-        interior = obstacle.copy()  # all six neighbours obstacles (outside the grid counts)
+    def of(
+        cls, m: OccupancyMap, lo: tuple[int, int] = (0, 0), hi: tuple[int, int] | None = None
+    ) -> _Surface:
+        hi = (m.shape[0], m.shape[1]) if hi is None else hi
+        block = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(1, None))
+        obstacle = np.zeros((hi[0] - lo[0], hi[1] - lo[1], m.shape[2]), dtype=bool)
+        obstacle[:, :, 1:] = m.observed[block] & (m.logodds[block] >= 0.0)  # not the floor
+        interior = obstacle.copy()  # all six neighbours obstacles (outside the block counts)
         for axis in range(3):
-            lo = [slice(None)] * 3
-            hi = [slice(None)] * 3
-            lo[axis], hi[axis] = slice(None, -1), slice(1, None)
-            interior[tuple(lo)] &= obstacle[tuple(hi)]
-            interior[tuple(hi)] &= obstacle[tuple(lo)]
-        indices = np.argwhere(obstacle & ~interior)
+            before = [slice(None)] * 3
+            after = [slice(None)] * 3
+            before[axis], after[axis] = slice(None, -1), slice(1, None)
+            interior[tuple(before)] &= obstacle[tuple(after)]
+            interior[tuple(after)] &= obstacle[tuple(before)]
+        indices = np.argwhere(obstacle & ~interior) + np.array([lo[0], lo[1], 0])
         tree = cKDTree(indices) if indices.shape[0] else None
-        return cls(obstacle, indices, tree)
+        return cls(obstacle, indices, tree, lo, hi)
+
+    def nearest(self, voxels: NDArray[np.intp], shape: tuple[int, int, int]) -> NDArray[np.intp]:
+        """Index into :attr:`indices` of the nearest surface voxel to each voxel (N, 3) of the
+        block, or -1 where an obstacle outside the block could be as near."""
+        out = np.full(voxels.shape[0], -1, dtype=np.intp)
+        if self.tree is None:
+            return out
+        dist, nearest = self.tree.query(voxels)
+        # Distance (voxels) from each query to the nearest voxel outside the block in x or y;
+        # no limit on a side where the block reaches the grid's edge.
+        room = np.full(voxels.shape[0], np.inf)
+        for axis in (0, 1):
+            if self.lo[axis] > 0:
+                room = np.minimum(room, voxels[:, axis] - self.lo[axis] + 1)
+            if self.hi[axis] < shape[axis]:
+                room = np.minimum(room, self.hi[axis] - voxels[:, axis])
+        exact = np.flatnonzero(dist < room)
+        out[exact] = nearest[exact]
+        return out
 
 
-def surface_distance_m(
-    m: OccupancyMap, voxels: NDArray[np.intp], surface: _Surface | None = None
-) -> NDArray[np.float32]:
+def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.float32]:
     """:func:`obstacle_distance_m` at the (N, 3) voxel indices ``voxels`` only.
 
-    The nearest obstacle voxel comes from a k-d tree (exact on integer indices); the distance is
-    then computed from that voxel's offset with scipy's own arithmetic (offset × resolution,
-    squared, summed x, y, z, square root, float32), so it is the value of the full transform. Where
-    two obstacle voxels are equally near the two may differ in the last bit of the float64
-    distance, which the float32 result does not keep (checked against the full transform voxel
-    for voxel in ``tests/mapping``).
+    The nearest obstacle voxel comes from a k-d tree over the obstacles' surface voxels (exact on
+    integer indices), first in the block of the grid around the query points, then in the whole
+    grid for the queries an obstacle outside that block could be nearer to. The distance is then
+    computed from that voxel's offset with scipy's own arithmetic (offset × resolution, squared,
+    summed x, y, z, square root, float32), so it is the value of the full transform. Where two
+    obstacle voxels are equally near the two may differ in the last bit of the float64 distance,
+    which the float32 result does not keep (``tests/mapping/test_distance.py`` checks the whole
+    grid of the course, voxel for voxel).
     """
-    s = _Surface.of(m) if surface is None else surface
     out = np.full(voxels.shape[0], np.inf, dtype=np.float32)
-    if s.tree is None or voxels.shape[0] == 0:
+    if voxels.shape[0] == 0:
         return out
     res = m.resolution_m
-    blocked = s.obstacle[voxels[:, 0], voxels[:, 1], voxels[:, 2]]
+    blocked = m.observed[voxels[:, 0], voxels[:, 1], voxels[:, 2]] & (
+        m.logodds[voxels[:, 0], voxels[:, 1], voxels[:, 2]] >= 0.0
+    )
+    blocked &= voxels[:, 2] > 0  # the floor layer is support, not an obstacle
     free = np.flatnonzero(~blocked)
     out[np.flatnonzero(blocked)] = 0.0
-    if free.shape[0]:
-        _, nearest = s.tree.query(voxels[free])
-        dt = (s.indices[nearest] - voxels[free]).astype(np.float64) * res
-        dt *= dt
-        d = np.sqrt(dt[:, 0] + dt[:, 1] + dt[:, 2]).astype(np.float32)
-        out[free] = np.maximum(d - 0.5 * res, 0.0)
+    if free.shape[0] == 0:
+        return out
+    q = voxels[free]
+    lo = (
+        max(0, int(q[:, 0].min()) - _CROP_VOXELS),
+        max(0, int(q[:, 1].min()) - _CROP_VOXELS),
+    )
+    hi = (
+        min(m.shape[0], int(q[:, 0].max()) + _CROP_VOXELS + 1),
+        min(m.shape[1], int(q[:, 1].max()) + _CROP_VOXELS + 1),
+    )
+    block = _Surface.of(m, lo, hi)
+    nearest = block.nearest(q, m.shape)
+    found = block.indices[np.maximum(nearest, 0)] if block.indices.shape[0] else q.copy()
+    missing = np.flatnonzero(nearest < 0)
+    if missing.shape[0] and (lo != (0, 0) or hi != (m.shape[0], m.shape[1])):
+        whole = _Surface.of(m)
+        again = whole.nearest(q[missing], m.shape)
+        if whole.indices.shape[0]:
+            found[missing] = whole.indices[np.maximum(again, 0)]
+        nearest[missing] = again
+    ok = np.flatnonzero(nearest >= 0)  # the others have no obstacle at all: inf
+    dt = (found[ok] - q[ok]).astype(np.float64) * res
+    dt *= dt
+    d = np.sqrt(dt[:, 0] + dt[:, 1] + dt[:, 2]).astype(np.float32)
+    out[free[ok]] = np.maximum(d - 0.5 * res, 0.0)
     return out
