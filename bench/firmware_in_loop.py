@@ -11,14 +11,19 @@ no recipe that builds one; see the README, "Real firmware in the loop"):
 4. ``rollo fly test_course --connect …`` flies the course with the obstacles: roll, hop the
    three obstacles, land, reach the goal;
 5. ``rollo analyse`` of the MCAP and of the autopilot's own log (ULog / DataFlash) is put beside
-   ``rollo sim`` of the same mission, per mode (target: within 15 %).
+   ``rollo sim`` of the same mission, per mode (rolling, flying): time, energy and J/m, each
+   within 15 % or not. The firmware logs carry rollo's energy because the bridges pass the
+   plant's battery in (PX4: ``BATTERY_STATUS`` to a MAVLink port, battery simulator off;
+   ArduPilot: rollo's Lua battery script, ``BATT_MONITOR 29``).
 
 Paths: ``--px4 DIR`` or ``ROLLO_PX4_SITL`` (PX4's build directory, ``…/build/px4_sitl_default``);
 ``--ardupilot FILE`` or ``ROLLO_ARDUPILOT_SITL`` (``…/build/sitl/bin/arducopter``). With neither,
 it says in one line what is missing and exits 2.
 
-Run: ``nice -n 10 python bench/firmware_in_loop.py [--only px4|ardupilot]`` (real time: the
-course takes about 80 s per autopilot, plus the firmware's boot and GPS lock).
+Run: ``python bench/firmware_in_loop.py [--only px4|ardupilot]``; the firmware runs under
+``nice -n 10`` (real time: the course takes 1–2 min per autopilot, plus the firmware's boot and
+GPS lock). Both interfaces are lockstep, so a loaded host slows the run down rather than
+changing it.
 """
 
 from __future__ import annotations
@@ -41,10 +46,13 @@ sys.path.insert(0, str(ROOT))
 
 from rollocli.config import load_mission, load_profile  # noqa: E402
 from rollocli.hil import LAYOUTS, Home  # noqa: E402
+from rollocli.hil.ardupilot import write_battery_script  # noqa: E402
 from rollocli.hil.motors import ArduPilotThrust  # noqa: E402
 
 MISSION = "test_course"
 TARGET = 0.15
+#: The modes the issue's criterion compares (transitions are reported, not judged).
+MODES = ("rolling", "flying")
 #: Where rollo fly connects: PX4's offboard MAVLink instance; ArduPilot's SERIAL0 (TCP 5760).
 CONNECT = {"px4": "udpin:127.0.0.1:14540", "ardupilot": "tcp:127.0.0.1:5760"}
 #: rollo fly --param for each autopilot (see the README's table: why each one).
@@ -57,9 +65,17 @@ FLY_PARAMS = {
         "NAV_RCL_ACT=0",
         "NAV_DLL_ACT=0",
         "THR_MDL_FAC=0",  # the bridge's thrust curve (Px4Thrust default)
+        # On the ground the wheels hold the roll: PX4's roll-rate integrator winds up against
+        # them (0.2 of 0.3 seen) and eats the motor range the yaw needs for turns on the spot.
+        "MC_RR_INT_LIM=0.05",
+        # An external BATTERY_STATUS never fills battery_status.time_remaining_s (0 s left), so
+        # the remaining-flight-time failsafe would RTL at once; the charge-level ones stay.
+        "COM_FLTT_LOW_ACT=1",
     ],
-    "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5"],
+    "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5", "MAV_GCS_SYSID=245"],
 }
+#: PX4 parameters that must be set before boot (``PX4_PARAM_<NAME>`` environment variables).
+PX4_BOOT_PARAMS = {"SIM_BAT_ENABLE": "0"}  # the bridge's BATTERY_STATUS is the only pack
 
 
 def _px4_geometry_params() -> list[str]:
@@ -110,6 +126,10 @@ def _ardupilot_defaults(home: Home) -> str:
         "FS_THR_ENABLE": 0,  # no RC transmitter
         "GUID_OPTIONS": 8,
         "FS_GCS_ENABLE": 5,
+        "SCR_ENABLE": 1,  # rollo's battery script (rollocli/hil/ardupilot.py)
+        "BATT_MONITOR": 29,  # scripting backend: the plant's pack
+        "BATT_CAPACITY": round(profile.battery.capacity_ah * 1000.0),
+        "LOG_DISARMED": 1,  # the log starts before arming, so its ARM event is in it
     }
     del home
     return "".join(f"{k} {v:g}\n" for k, v in lines.items())
@@ -156,15 +176,19 @@ def _firmware(
     autopilot: str, path: Path, work: Path, home: Home
 ) -> tuple[list[str], dict[str, str]]:
     env = dict(os.environ)
+    nice = ["nice", "-n", "10"]
     if autopilot == "px4":
         env["PX4_SIM_MODEL"] = "none_iris"
+        env.update({f"PX4_PARAM_{k}": v for k, v in PX4_BOOT_PARAMS.items()})
         rootfs = work / "rootfs"
         rootfs.mkdir()
-        return [str(path / "bin" / "px4"), "-d", str(path / "etc"), "-w", str(rootfs)], env
+        return [*nice, str(path / "bin" / "px4"), "-d", str(path / "etc"), "-w", str(rootfs)], env
     params = work / "rollo.parm"
     params.write_text(_ardupilot_defaults(home), encoding="utf-8")
+    write_battery_script(work)
     home_arg = f"{home.lat_deg},{home.lon_deg},{home.alt_m},0"
     return [
+        *nice,
         str(path),
         "--model",
         "JSON:127.0.0.1",
@@ -213,15 +237,57 @@ def _logs(autopilot: str, work: Path) -> list[Path]:
     return sorted(work.glob(pattern))
 
 
-def _against(v: dict[str, Any], ref: dict[str, Any], key: str, unit: str, scale: float) -> str:
-    """``12.3 kJ (+4 %)`` against the sim, or ``energy unknown`` when the log has no current."""
-    value, base = v.get(key), ref.get(key)
+#: What the table compares per mode: (key in ``rollo analyse --json``, heading, scale).
+QUANTITIES = (
+    ("time_s", "time s", 1.0),
+    ("energy_j", "energy kJ", 1000.0),
+    ("energy_per_metre_j_m", "J/m", 1.0),
+)
+
+
+def _cell(value: float | None, base: float | None, scale: float) -> tuple[str, bool | None]:
+    """``12.3 (+4 %)`` and whether it is within 15 % of the sim (None: cannot tell)."""
     if value is None:
-        return f"{key.split('_', maxsplit=1)[0]} unknown"
+        return "–", None
     if not base:
-        return f"{value / scale:.1f} {unit}"
+        return f"{value / scale:.1f}", None
     dev = (value - base) / base
-    return f"{value / scale:.1f} {unit} ({dev:+.0%}{'' if abs(dev) <= TARGET else ' > 15 %'})"
+    ok = abs(dev) <= TARGET
+    return f"{value / scale:.1f} ({dev:+.0%}{'' if ok else '!'})", ok
+
+
+def report(sim: dict[str, Any], rows: list[tuple[str, dict[str, Any]]]) -> list[str]:
+    """The per-mode table (sim, then each log against it) and the 15 % verdict, as lines.
+
+    A ``!`` marks a figure more than 15 % from the sim; ``–`` one the log cannot give (no
+    current sensor: energy unknown). The verdict is met only when every figure of every mode of
+    every log is known and within 15 %.
+    """
+    lines = []
+    header = f"  {'source':16s} {'mode':8s}" + "".join(f" {h:>16s}" for _, h, _ in QUANTITIES)
+    lines.append(header)
+    failed: list[str] = []
+    for name, per_mode in [("rollo sim", sim), *rows]:
+        if "error" in per_mode:
+            lines.append(f"  {name:16s} {per_mode['error']}")
+            failed.append(f"{name}: {per_mode['error']}")
+            continue
+        for mode in MODES:
+            v = per_mode.get(mode, {})
+            ref = sim.get(mode, {})
+            cells = []
+            for key, _, scale in QUANTITIES:
+                text, ok = _cell(v.get(key), None if name == "rollo sim" else ref.get(key), scale)
+                cells.append(f" {text:>16s}")
+                if name != "rollo sim" and ok is not True:
+                    what = "unknown" if ok is None else "off by more than 15 %"
+                    failed.append(f"{name} {mode} {key} {what}")
+            lines.append(f"  {name:16s} {mode:8s}" + "".join(cells))
+    if failed:
+        lines.append("  verdict: NOT within 15 % per mode (" + "; ".join(failed) + ")")
+    else:
+        lines.append("  verdict: within 15 % per mode (time, energy, J/m) for every log")
+    return lines
 
 
 def run_one(autopilot: str, path: Path, sim: dict[str, Any], out_dir: Path) -> None:
@@ -274,15 +340,8 @@ def run_one(autopilot: str, path: Path, sim: dict[str, Any], out_dir: Path) -> N
     rows = [("rollo fly MCAP", analyse(work / "fly.mcap"))]
     logs = _logs(autopilot, work)
     rows.append((f"{autopilot} log", analyse(logs[-1]) if logs else {"error": "no log found"}))
-    for name, per_mode in rows:
-        if "error" in per_mode:
-            print(f"  {name}: {per_mode['error']}")
-            continue
-        parts = []
-        for mode, v in per_mode.items():
-            parts.append(f"{mode} {_against(v, sim.get(mode, {}), 'energy_j', 'kJ', 1000.0)}")
-            parts.append(f"{_against(v, sim.get(mode, {}), 'time_s', 's', 1.0)}")
-        print(f"  {name}: " + ", ".join(parts))
+    for line in report(sim, rows):
+        print(line)
     print(f"  logs kept in {work}")
 
 
@@ -313,12 +372,6 @@ def main() -> int:
         sim_log = Path(tmp) / "sim.mcap"
         _rollo("sim", MISSION, "--out", str(sim_log), "--json", timeout_s=900)
         sim = analyse(sim_log)
-        print(
-            "rollo sim: "
-            + ", ".join(
-                f"{k} {v['energy_j'] / 1000:.1f} kJ, {v['time_s']:.1f} s" for k, v in sim.items()
-            )
-        )
         for name in wanted:
             if any(m.startswith(name) for m in missing):
                 print(f"{name}: skipped, " + next(m for m in missing if m.startswith(name)))

@@ -16,6 +16,15 @@ The truth is ArduPilot's ``libraries/SITL/SIM_JSON.cpp`` / ``SIM_JSON.h``:
   re-sent a frame it got no answer to (it does after 1 s): the bridge answers it again without
   stepping.
 
+Battery: ``SIM_JSON``'s key table has no battery field (its SITL battery is a fixed
+``SIM_BATT_VOLTAGE − 0.7·throttle``, ``50 A·throttle`` model). ArduPilot's scripting battery backend
+(``BATT_MONITOR 29``, ``AP_BattMonitor_Scripting``) takes a pack from a Lua script, and SITL's Lua
+has UDP sockets: :data:`BATTERY_SCRIPT` (rollo's own script, written into the firmware's
+``scripts/`` directory by :func:`write_battery_script`, run with ``SCR_ENABLE 1``) listens on UDP
+:data:`ARDUPILOT_BATTERY_PORT` for the bridge's 10 Hz ``"volts amps percent"`` datagrams and hands
+each to ``battery:handle_scripting``. ArduPilot then logs it (``BAT``) and reports it
+(``BATTERY_STATUS``, ``SYS_STATUS``) like a power module.
+
 ArduPilot computes GPS, barometer and compass itself from the position and attitude, and its
 ``--speedup`` paces the wall clock, so this bridge does not sleep. ArduPilot's frame period
 ``1 / frame_rate`` and the plant's fixed step need not match: the bridge keeps a frame clock and
@@ -25,10 +34,12 @@ between), and reports the frame clock as ``timestamp``.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import socket
 import struct
 import threading
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from rollocli.errors import LinkError
@@ -40,16 +51,60 @@ if TYPE_CHECKING:
     from rollocli.plant import Plant
 
 __all__ = [
+    "ARDUPILOT_BATTERY_PORT",
     "ARDUPILOT_JSON_PORT",
+    "BATTERY_SCRIPT",
     "MAGIC_16",
     "MAGIC_32",
     "ArduPilotJsonBridge",
     "ServoPacket",
     "decode_servo_packet",
+    "encode_battery",
     "encode_state",
+    "write_battery_script",
 ]
 
 ARDUPILOT_JSON_PORT = 9002
+#: Where rollo's battery script listens inside ArduPilot SITL (UDP).
+ARDUPILOT_BATTERY_PORT = 9003
+#: File name of the battery script in the firmware's ``scripts/`` directory.
+BATTERY_SCRIPT_NAME = "rollo_battery.lua"
+#: rollo's plant battery as ArduPilot's battery monitor (``BATT_MONITOR 29``, ``SCR_ENABLE 1``).
+BATTERY_SCRIPT = f"""\
+-- rollo's plant battery as ArduPilot's battery monitor (BATT_MONITOR 29, SCR_ENABLE 1).
+-- Written by rollo (rollocli/hil/ardupilot.py); the JSON bridge sends "volts amps percent"
+-- datagrams to UDP {ARDUPILOT_BATTERY_PORT} at 10 Hz.
+local PORT = {ARDUPILOT_BATTERY_PORT}
+local sock = Socket(1)
+assert(sock, "rollo_battery: no UDP socket")
+assert(sock:bind("127.0.0.1", PORT), "rollo_battery: cannot bind UDP " .. PORT)
+sock:set_blocking(false)
+local reports = 0
+local function update()
+  local latest = nil
+  while true do
+    local data = sock:recv(128)
+    if not data or #data == 0 then break end
+    latest = data
+  end
+  if latest then
+    local v, a, pct = string.match(latest, "^(%S+) (%S+) (%S+)")
+    if v then
+      local state = BattMonitorScript_State()
+      state:healthy(true)
+      state:voltage(tonumber(v))
+      state:current_amps(tonumber(a))
+      state:capacity_remaining_pct(math.floor(tonumber(pct) + 0.5))
+      battery:handle_scripting(0, state)
+      reports = reports + 1
+      if reports == 1 then gcs:send_text(6, "rollo_battery: plant battery connected") end
+    end
+  end
+  return update, 20
+end
+gcs:send_text(6, "rollo_battery: listening on UDP " .. PORT)
+return update, 100
+"""
 MAGIC_16 = 18458
 MAGIC_32 = 29569
 _HEADER = struct.Struct("<HHI")
@@ -102,6 +157,21 @@ def encode_state(timestamp_s: float, s: NedState, ranges_m: list[float]) -> byte
     return ("\n" + json.dumps(state, separators=(",", ":")) + "\n").encode("ascii")
 
 
+def encode_battery(voltage_v: float, current_a: float, remaining: float | None) -> bytes:
+    """One datagram for :data:`BATTERY_SCRIPT`: volts, amps and percent left (−1: unknown)."""
+    pct = -1.0 if remaining is None else 100.0 * remaining
+    return f"{voltage_v:.3f} {current_a:.3f} {pct:.1f}".encode("ascii")
+
+
+def write_battery_script(firmware_dir: Path) -> Path:
+    """Write :data:`BATTERY_SCRIPT` where ArduPilot SITL started in ``firmware_dir`` loads it."""
+    scripts = firmware_dir / "scripts"
+    scripts.mkdir(parents=True, exist_ok=True)
+    path = scripts / BATTERY_SCRIPT_NAME
+    path.write_text(BATTERY_SCRIPT, encoding="utf-8")
+    return path
+
+
 class ArduPilotJsonBridge(PhysicsBridge):
     """Serve the plant to ArduPilot SITL as its JSON physics backend.
 
@@ -112,6 +182,7 @@ class ArduPilotJsonBridge(PhysicsBridge):
             JSON position is relative to it, so only the magnetometer-free frames matter here).
         thrust: ArduPilot's motor parameters (``MOT_PWM_MIN/MAX``, ``MOT_SPIN_MIN/MAX``,
             ``MOT_THST_EXPO``).
+        battery_port: UDP port of :data:`BATTERY_SCRIPT` on ``host`` (None: no battery sent).
 
     The two height sensors are ``rng_1`` (down, ``RNGFND1_ORIENT = 25``) and ``rng_2`` (up,
     ``RNGFND2_ORIENT = 24``).
@@ -125,6 +196,7 @@ class ArduPilotJsonBridge(PhysicsBridge):
         port: int = ARDUPILOT_JSON_PORT,
         home: Home | None = None,
         thrust: ArduPilotThrust | None = None,
+        battery_port: int | None = ARDUPILOT_BATTERY_PORT,
     ) -> None:
         self.endpoint = f"udp {host}:{port}"
         super().__init__(plant, LAYOUTS["ardupilot"], home or Home())
@@ -138,6 +210,7 @@ class ArduPilotJsonBridge(PhysicsBridge):
             raise LinkError(msg) from None
         self._sock.settimeout(RECV_TIMEOUT_S)
         self.address = self._sock.getsockname()
+        self.battery_address = None if battery_port is None else (host, battery_port)
         self._last_count: int | None = None
         self._frame_clock_s = 0.0
         self._reply: bytes | None = None
@@ -180,6 +253,15 @@ class ArduPilotJsonBridge(PhysicsBridge):
         while self.plant.time_s() + dt <= self._frame_clock_s + 1e-9:
             self.step()
             self._state = self.sample()
+            if self.battery_address is not None:
+                reading = self.battery_due()
+                if reading is not None and reading.current_a is not None:
+                    datagram = encode_battery(
+                        reading.voltage_v, reading.current_a, reading.remaining
+                    )
+                    # The script may not be up yet (or not installed): a lost report is harmless.
+                    with contextlib.suppress(OSError):
+                        self._sock.sendto(datagram, self.battery_address)
         self._reply = encode_state(self._frame_clock_s, self._state, self._ranges())
         return self._reply
 

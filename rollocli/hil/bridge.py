@@ -26,6 +26,7 @@ from rollocli.timing.service import ThreadedServer
 
 if TYPE_CHECKING:
     from rollocli.plant import Plant
+    from rollocli.vehicle import BatteryReading
 
 __all__ = ["LAYOUTS", "BridgeStatus", "PhysicsBridge", "build_plant", "open_bridge"]
 
@@ -33,6 +34,8 @@ __all__ = ["LAYOUTS", "BridgeStatus", "PhysicsBridge", "build_plant", "open_brid
 LAYOUTS: dict[str, MotorLayout] = {"px4": PX4_QUAD_X, "ardupilot": ARDUCOPTER_QUAD_X}
 #: Power-module sample rate (as the plant's own scheduler samples it).
 BATTERY_RATE_HZ = 50.0
+#: How often the plant's battery goes to the firmware (a Pixhawk power module reports at 10 Hz).
+BATTERY_OUT_HZ = 10.0
 
 
 def build_plant(
@@ -133,6 +136,9 @@ class PhysicsBridge(ThreadedServer):
         self._every_down = max(1, round(hz / s.height_down.rate_hz))
         self._every_up = max(1, round(hz / s.height_up.rate_hz))
         self._every_battery = max(1, round(hz / BATTERY_RATE_HZ))
+        self._every_battery_out = max(1, round(hz / BATTERY_OUT_HZ))
+        #: Battery reports handed to the firmware.
+        self.battery_reports = 0
         self.steps = 0
         self.frames = 0
         self.stalls = 0
@@ -162,6 +168,20 @@ class PhysicsBridge(ThreadedServer):
             imu.gyro_body_rad_s,
             imu.accel_body_m_s2,
         )
+
+    def battery_due(self) -> BatteryReading | None:
+        """The plant's power-module reading when a report to the firmware is due, else None.
+
+        The firmware logs what it is told (PX4 ``battery_status``, ArduPilot ``BAT``), so its own
+        log carries the plant's energy: voltage and current of rollo's battery model.
+        """
+        if self.steps % self._every_battery_out != 0:
+            return None
+        reading = self.plant.battery()
+        if reading is None or reading.current_a is None:
+            return None
+        self.battery_reports += 1
+        return reading
 
     def command(self, fractions_by_motor: Sequence[float]) -> None:
         """Set the rotors from the autopilot's motor outputs, as thrust fractions (motor order)."""

@@ -19,9 +19,23 @@ The truth is PX4's ``src/modules/simulation/simulator_mavlink/SimulatorMavlink.c
   (cm; orientation ``MAV_SENSOR_ROTATION_PITCH_270`` down, ``PITCH_90`` up) and
   ``HIL_STATE_QUATERNION`` (ground truth) go on the same link.
 
+Battery: ``simulator_mavlink`` takes no battery, and PX4 SITL runs its own ``battery_simulator``
+(a voltage that drains with time, no current). PX4's *normal* MAVLink receiver does take an
+external ``BATTERY_STATUS`` (``MavlinkReceiver::handle_message_battery_status``: same system id,
+another component; cell voltages summed, ``current_battery`` in cA) and publishes it as
+``battery_status``, which PX4 logs and streams. So the bridge sends the plant's power module as
+``BATTERY_STATUS`` at 10 Hz, from component ``MAV_COMP_ID_BATTERY``, to one of PX4's MAVLink UDP
+ports (default ``udpout:127.0.0.1:14280``, the SITL onboard-payload instance, so that neither
+``rollo fly``'s 14540 nor a GCS on 14550 is taken); start PX4 with ``PX4_PARAM_SIM_BAT_ENABLE=0``
+so that the battery simulator does not publish a second pack.
+
 Time: PX4 runs exactly as fast as the bridge steps, so the bridge paces the physics to the wall
 clock (``speed`` simulated seconds per wall second): ``rollo fly`` on PX4's own MAVLink port runs
-on the wall clock, and its 50 Hz set-points and PX4's offboard timeouts must see real time.
+on the wall clock, and its 50 Hz set-points and PX4's offboard timeouts must see real time. The
+pacer only ever slows the physics down (a busy host makes the simulation slower than real time,
+never jumpy), and the lockstep waits for PX4's answer to every sensor message however long PX4
+takes (up to :data:`LOCKSTEP_TIMEOUT_S`, which only a stopped or dead PX4 reaches): stepping on
+without it would hand PX4 time that its controllers never saw.
 """
 
 from __future__ import annotations
@@ -66,8 +80,14 @@ GROUND_TRUTH_RATE_HZ = 50.0
 #: GPS accuracy reported (and added as noise to nothing: the position is the truth), m.
 GPS_EPH_M = 0.3
 GPS_EPV_M = 0.4
-#: Wait this long (wall) for PX4's motor outputs before stepping on without them.
-LOCKSTEP_TIMEOUT_S = 0.5
+#: Wait this long (wall) for PX4's motor outputs before stepping on without them: only a PX4
+#: that stopped or died is this slow (a host loaded by other work delays it by tens of ms).
+LOCKSTEP_TIMEOUT_S = 5.0
+#: Where the plant's battery goes (PX4 SITL's onboard-payload MAVLink instance listens here).
+PX4_BATTERY_URL = "udpout:127.0.0.1:14280"
+#: ``BATTERY_STATUS`` "unknown" values.
+_UNKNOWN_TEMPERATURE = 32767
+_NO_CELL = 65535
 ORIENTATION_DOWN: int = dialect.MAV_SENSOR_ROTATION_PITCH_270
 ORIENTATION_UP: int = dialect.MAV_SENSOR_ROTATION_PITCH_90
 DISTANCE_SENSOR_LASER: int = dialect.MAV_DISTANCE_SENSOR_LASER
@@ -89,6 +109,7 @@ class Px4SimulatorBridge(PhysicsBridge):
         speed: simulated seconds per wall second (1 = real time).
         thrust: PX4's thrust model (``THR_MDL_FAC``).
         lockstep_timeout_s: how long to wait for PX4's outputs before stepping without them.
+        battery_url: where the plant's ``BATTERY_STATUS`` goes (None: not sent).
     """
 
     def __init__(
@@ -100,6 +121,7 @@ class Px4SimulatorBridge(PhysicsBridge):
         speed: float = 1.0,
         thrust: Px4Thrust | None = None,
         lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
+        battery_url: str | None = PX4_BATTERY_URL,
     ) -> None:
         self.endpoint = url
         super().__init__(plant, LAYOUTS["px4"], home or Home())
@@ -112,6 +134,16 @@ class Px4SimulatorBridge(PhysicsBridge):
             raise LinkError(str(exc)) from None
         self._conn: Any = _open(url)
         self._mav: Any = self._conn.mav
+        self.battery_url = battery_url
+        self._battery: Any = None
+        if battery_url is not None:
+            try:
+                self._battery = open_mavlink(
+                    battery_url, source_system=1, source_component=dialect.MAV_COMP_ID_BATTERY
+                )
+            except BaseException:
+                self._conn.close()
+                raise
         hz = self.profile.rates.physics_hz
         self._every_gps = max(1, round(hz / GPS_RATE_HZ))
         self._every_mag = max(1, round(hz / MAG_RATE_HZ))
@@ -166,6 +198,28 @@ class Px4SimulatorBridge(PhysicsBridge):
             self._send_distance(sensors.height_up, None if up is None else up.range_m, 1)
         if self.steps % self._every_truth == 0:
             self._send_ground_truth(t_us, s)
+        if self._battery is not None:
+            reading = self.battery_due()
+            if reading is not None:
+                self._send_battery(reading)
+
+    def _send_battery(self, reading: Any) -> None:
+        """The plant's pack as an external BATTERY_STATUS (PX4 sums the cell voltages)."""
+        cells = self.profile.battery.cells
+        cell_mv = min(_NO_CELL - 1, round(reading.voltage_v / cells * 1000.0))
+        voltages = [cell_mv] * min(cells, 10) + [_NO_CELL] * (10 - min(cells, 10))
+        remaining = -1 if reading.remaining is None else round(100.0 * reading.remaining)
+        self._battery.mav.battery_status_send(
+            0,
+            dialect.MAV_BATTERY_FUNCTION_ALL,
+            dialect.MAV_BATTERY_TYPE_LIPO,
+            _UNKNOWN_TEMPERATURE,
+            voltages,
+            round(float(reading.current_a) * 100.0),
+            -1,
+            -1,
+            remaining,
+        )
 
     def _send_gps(self, t_us: int, s: NedState) -> None:
         v = s.v_ned_m_s
@@ -251,7 +305,12 @@ class Px4SimulatorBridge(PhysicsBridge):
         while True:
             if wait_for_outputs:
                 left = deadline - time.monotonic()
-                msg = self._conn.recv_match(blocking=True, timeout=max(left, 0.001))
+                if self._stop.is_set():
+                    return
+                # Short slices, so that stop() is heard while PX4 is slow.
+                msg = self._conn.recv_match(blocking=True, timeout=min(max(left, 0.001), 0.1))
+                if msg is None and left > 0.1:
+                    continue
             else:
                 # No timeout: pymavlink gives up before reading when a zero timeout has passed.
                 msg = self._conn.recv_match(blocking=False)
@@ -288,3 +347,5 @@ class Px4SimulatorBridge(PhysicsBridge):
 
     def _release(self) -> None:
         self._conn.close()
+        if self._battery is not None:
+            self._battery.close()

@@ -69,6 +69,9 @@ class FlightSession(ForwardedReadings):
         #: The log's time minus the autopilot's (the runner's scheduler lags the wall clock).
         self._log_offset_s = 0.0
         self._last_battery_t_s = -1.0
+        #: Set once the runner's first set-point is here (PX4: ends the idle bridge stream).
+        self._first_target = threading.Event()
+        self._bridge: threading.Thread | None = None
 
     @property
     def dry_run(self) -> bool:
@@ -99,6 +102,27 @@ class FlightSession(ForwardedReadings):
 
     def _stream_idle(self) -> None:
         self.link.offboard.send_attitude_target(self._idle_target())
+
+    def _bridge_to_first_target(self) -> None:
+        """Stream idle set-points in the background until the runner sends its first one.
+
+        Between arming and the runner's first tick the autonomy is built and plans its first
+        path: 0.67 s of the 1 s COM_OF_LOSS_T on an idle host, more than 1 s on a loaded one,
+        where PX4 (its clock lockstepped to the simulation's) then left OFFBOARD for LAND 1.4 s
+        after arming (ULog ``failsafe_flags.offboard_control_signal_lost``). An idle set-point
+        (level, thrust 0) is what :meth:`engage` already streams on the ground.
+        """
+
+        def stream() -> None:
+            while not self._first_target.is_set() and self.active:
+                with self._lock:
+                    if self._first_target.is_set() or not self.active:
+                        return
+                    self._stream_idle()
+                self._first_target.wait(1.0 / _STREAM_HZ)
+
+        self._bridge = threading.Thread(target=stream, name="rollo-first-setpoint", daemon=True)
+        self._bridge.start()
 
     def _stream_for(self, duration_s: float) -> None:
         end = time.monotonic() + duration_s
@@ -139,6 +163,8 @@ class FlightSession(ForwardedReadings):
             if status.armed and status.in_rollo_mode:
                 self._event("supervisor", f"armed in {mode}")
                 self.supervisor.engaged(self.link.time_s())
+                if px4:
+                    self._bridge_to_first_target()
                 return
             if px4:
                 self._stream_idle()
@@ -261,4 +287,5 @@ class FlightSession(ForwardedReadings):
         records.
         """
         self._log_offset_s = target.t_s - self.link.time_s()
+        self._first_target.set()
         self.cycle(target)

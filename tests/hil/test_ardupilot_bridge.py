@@ -38,7 +38,7 @@ def _pwm(thrust: float) -> int:
 def served() -> Iterator[tuple[ArduPilotJsonBridge, FakeArduPilot]]:
     port = free_port(socket.SOCK_DGRAM)
     plant = build_plant("ardupilot", PROFILE, seed=2)
-    bridge = ArduPilotJsonBridge(plant, port=port)
+    bridge = ArduPilotJsonBridge(plant, port=port, battery_port=None)
     bridge.start()
     fake = FakeArduPilot(port)
     yield bridge, fake
@@ -115,7 +115,7 @@ def test_a_busy_port_is_one_line_error() -> None:
         plant = build_plant("ardupilot", PROFILE)
         try:
             with pytest.raises(LinkError, match=f"127.0.0.1:{port}"):
-                ArduPilotJsonBridge(plant, port=port)
+                ArduPilotJsonBridge(plant, port=port, battery_port=None)
         finally:
             plant.close()
 

@@ -26,7 +26,9 @@ DT_US = round(1e6 / PROFILE.rates.physics_hz)
 def bridge() -> Iterator[tuple[Px4SimulatorBridge, int]]:
     port = free_port(socket.SOCK_STREAM)
     plant = build_plant("px4", PROFILE, seed=1)
-    sim = Px4SimulatorBridge(plant, url=f"tcpin:127.0.0.1:{port}", speed=20.0)
+    sim = Px4SimulatorBridge(
+        plant, url=f"tcpin:127.0.0.1:{port}", speed=20.0, battery_url=None
+    )
     sim.start()
     yield sim, port
     sim.close()
@@ -94,6 +96,24 @@ def test_lockstep_waits_for_each_answer(bridge: tuple[Px4SimulatorBridge, int]) 
     gaps = np.diff(px4.answered_at_wall)
     assert np.all(gaps > 0.025)  # the fake set the pace, not the bridge's 20x clock
     assert sim.status().frames >= 9
+
+
+def test_lockstep_outwaits_a_px4_slowed_by_a_loaded_host(
+    bridge: tuple[Px4SimulatorBridge, int],
+) -> None:
+    sim, port = bridge
+
+    def idle(msg: Any) -> tuple[list[float], bool]:
+        del msg
+        return [0.0, 0.0, 0.0, 0.0], False
+
+    # 0.8 s per PX4 step: more than the 0.5 s after which the bridge used to step on without
+    # PX4's outputs, handing PX4 simulated time its controllers never saw.
+    px4 = FakePx4(port, idle, answer_after=5, reply_delay_s=0.8)
+    px4.run(n_sensors=8)
+    times = np.array([m.time_usec for m in px4.sensors])
+    assert np.all(np.diff(times) == DT_US)
+    assert sim.stalls == 0
 
 
 def _thrust_policy(outputs: list[float]) -> Any:
