@@ -51,7 +51,7 @@ def test_px4_gets_the_plant_battery_as_battery_status() -> None:
     try:
         sim.start()
         FakePx4(sim_port, _spin).run(n_sensors=250)  # 1 s of plant time
-        got = []
+        got: list[Any] = []
         end = time.monotonic() + 2.0
         while time.monotonic() < end and len(got) < 8:
             msg = listener.recv_match(type="BATTERY_STATUS", blocking=True, timeout=0.2)
@@ -88,7 +88,7 @@ def test_ardupilot_battery_script_gets_the_plant_battery() -> None:
             bridge.start()
             for _ in range(1200):  # 1 s at ArduPilot's 1200 Hz frames, PWM for half thrust
                 fake.exchange([1600] * 4, frame_rate_hz=1200)
-            datagrams = []
+            datagrams: list[str] = []
             while True:
                 try:
                     datagrams.append(script.recv(256).decode("ascii"))
