@@ -69,7 +69,8 @@ def test_px4_gets_the_plant_battery_as_battery_status() -> None:
     assert last.get_srcComponent() == 180  # … and another component (MAV_COMP_ID_BATTERY)
     cells = [v for v in last.voltages if v != NO_CELL]
     assert len(cells) == PROFILE.battery.cells
-    assert reading is not None and reading.current_a is not None
+    assert reading is not None
+    assert reading.current_a is not None
     assert sum(cells) / 1000.0 == pytest.approx(reading.voltage_v, abs=0.05)
     assert last.current_battery / 100.0 == pytest.approx(reading.current_a, rel=0.05)
     assert reading.current_a > 10.0  # the rotors' draw at half thrust, not just the avionics
@@ -101,7 +102,8 @@ def test_ardupilot_battery_script_gets_the_plant_battery() -> None:
             plant.close()
     assert len(datagrams) >= 9  # 10 Hz of plant time
     volts, amps, pct = (float(x) for x in datagrams[-1].split())
-    assert reading is not None and reading.current_a is not None
+    assert reading is not None
+    assert reading.current_a is not None
     assert volts == pytest.approx(reading.voltage_v, abs=0.01)
     assert amps == pytest.approx(reading.current_a, rel=0.05)
     assert amps > 10.0
