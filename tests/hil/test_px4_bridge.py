@@ -26,9 +26,7 @@ DT_US = round(1e6 / PROFILE.rates.physics_hz)
 def bridge() -> Iterator[tuple[Px4SimulatorBridge, int]]:
     port = free_port(socket.SOCK_STREAM)
     plant = build_plant("px4", PROFILE, seed=1)
-    sim = Px4SimulatorBridge(
-        plant, url=f"tcpin:127.0.0.1:{port}", speed=20.0, battery_url=None
-    )
+    sim = Px4SimulatorBridge(plant, url=f"tcpin:127.0.0.1:{port}", speed=20.0, battery_url=None)
     sim.start()
     yield sim, port
     sim.close()
