@@ -68,45 +68,43 @@ def _fail(param: click.Parameter | None, message: str) -> OneLineBadParameter:
     return OneLineBadParameter(message, param=param, param_hint=hint)
 
 
-class PositiveFloat(click.ParamType[float]):
-    """A finite number > 0 (NaN, inf, 0 and negative numbers are refused)."""
-
-    name = "number"
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        if isinstance(value, float):
-            number = value
-        else:
-            try:
-                number = float(str(value).strip())
-            except ValueError:
-                raise _fail(param, f"expected a number, got {value!r}") from None
-        if not (math.isfinite(number) and number > 0):
-            raise _fail(param, f"expected a positive finite number, got {value}")
-        return number
-
-
-#: A finite number > 0: seconds, watts, kilograms.
-POSITIVE = PositiveFloat()
-
-
 class FiniteFloat(click.ParamType[float]):
     """A finite number of either sign (NaN and inf are refused)."""
 
     name = "number"
+    #: What the error says was expected.
+    expected = "a finite number"
+
+    def accepts(self, number: float) -> bool:
+        """Whether a parsed number is in range."""
+        return math.isfinite(number)
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         try:
             number = float(value) if isinstance(value, float) else float(str(value).strip())
         except ValueError:
             raise _fail(param, f"expected a number, got {value!r}") from None
-        if not math.isfinite(number):
-            raise _fail(param, f"expected a finite number, got {value}")
+        if not self.accepts(number):
+            raise _fail(param, f"expected {self.expected}, got {value}")
         return number
 
 
 #: A finite number: a step that may go either way.
 FINITE = FiniteFloat()
+
+
+class PositiveFloat(FiniteFloat):
+    """A finite number > 0 (NaN, inf, 0 and negative numbers are refused)."""
+
+    expected = "a positive finite number"
+
+    def accepts(self, number: float) -> bool:
+        """Finite and above zero."""
+        return math.isfinite(number) and number > 0
+
+
+#: A finite number > 0: seconds, watts, kilograms.
+POSITIVE = PositiveFloat()
 
 
 class Seed(click.ParamType[int]):

@@ -29,6 +29,7 @@ __all__ = [
     "AutopilotMode",
     "LandedState",
     "MavResult",
+    "ParamType",
     "dialect",
     "find_mode",
     "mode_by_name",
@@ -94,6 +95,16 @@ class MavResult(enum.IntEnum):
     def mav_name(self) -> str:
         """The dialect's name, e.g. ``MAV_RESULT_DENIED``."""
         return f"MAV_RESULT_{self.name}"
+
+
+class ParamType(enum.IntEnum):
+    """MAV_PARAM_TYPE: how a PARAM_VALUE's value is typed (the ones the sitl's tables use)."""
+
+    UINT8 = dialect.MAV_PARAM_TYPE_UINT8
+    INT8 = dialect.MAV_PARAM_TYPE_INT8
+    INT16 = dialect.MAV_PARAM_TYPE_INT16
+    INT32 = dialect.MAV_PARAM_TYPE_INT32
+    REAL32 = dialect.MAV_PARAM_TYPE_REAL32
 
 
 class LandedState(enum.IntEnum):

@@ -13,24 +13,13 @@ the link against the sitl can catch a wrong one.
 
 from __future__ import annotations
 
-import enum
 import math
 import struct
 from dataclasses import dataclass
 
-from rollocli.mavlink.vocabulary import dialect
+from rollocli.mavlink.vocabulary import ParamType
 
 __all__ = ["Param", "ParamTable", "ParamType"]
-
-
-class ParamType(enum.IntEnum):
-    """MAV_PARAM_TYPE values used here."""
-
-    UINT8 = dialect.MAV_PARAM_TYPE_UINT8
-    INT8 = dialect.MAV_PARAM_TYPE_INT8
-    INT16 = dialect.MAV_PARAM_TYPE_INT16
-    INT32 = dialect.MAV_PARAM_TYPE_INT32
-    REAL32 = dialect.MAV_PARAM_TYPE_REAL32
 
 
 @dataclass
