@@ -28,14 +28,17 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import enum
 import json
 import types
 import typing
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Annotated, Any, ClassVar, Literal, Self, Union, get_args, get_origin
 
 import numpy as np
 from numpy.typing import NDArray
+
+from rollocli.errors import RecordingError
 
 __all__ = ["Record", "Spread", "columns", "schema_text"]
 
@@ -112,6 +115,23 @@ class Record:
         return cls(**values)
 
     @classmethod
+    def of(cls, t_s: float, *values: Any) -> Self:
+        """The record at ``t_s`` from the values at hand, in field order, each made what its field
+        declares: a fixed-width vector (any array-like) a tuple of that many floats, a number a
+        float (or int), ``X | None`` None or X, a flag a bool, a ``Literal`` an enum's value or
+        one of the strings. The writer's calls need not restate a width or a type.
+
+        Raises:
+            RecordingError: a vector of another length, a value not among the ``Literal``'s.
+            TypeError: not one value per field.
+        """
+        coerce = _coercers(cls)
+        if len(values) != len(coerce):
+            msg = f"{cls.__name__}.of takes {len(coerce)} values after t_s, got {len(values)}"
+            raise TypeError(msg)
+        return cls(t_s, *(c(v) for c, v in zip(coerce, values, strict=True)))
+
+    @classmethod
     def json_schema(cls) -> dict[str, Any]:
         """The JSON Schema (draft 2020-12) of this record's payload, generated from its fields."""
         return copy.deepcopy(_schema(cls))
@@ -137,6 +157,7 @@ class _Field:
 
 
 _FIELDS: dict[type[Record], tuple[_Field, ...]] = {}
+_COERCERS: dict[type[Record], tuple[Callable[[Any], Any], ...]] = {}
 _SCHEMAS: dict[type[Record], dict[str, Any]] = {}
 _KINDS: dict[type[Record], dict[str, _Kind]] = {}
 
@@ -160,6 +181,54 @@ def _fields(cls: type[Record]) -> tuple[_Field, ...]:
         out.append(_Field(f.name, hint, description, is_spread))
     _FIELDS[cls] = tuple(out)
     return _FIELDS[cls]
+
+
+def _floats(values: Any, n: int, name: str) -> tuple[float, ...]:
+    """``values`` as a tuple of ``n`` floats."""
+    array = np.asarray(values, dtype=float).reshape(-1)
+    if array.shape != (n,):
+        msg = f"{name}: expected {n} numbers, got shape {np.shape(values)}"
+        raise RecordingError(msg)
+    return tuple(array.tolist())
+
+
+def _coercer(f: _Field) -> Callable[[Any], Any]:
+    """How :meth:`Record.of` makes a value into what field ``f`` declares."""
+    inner, nullable = _strip_none(f.hint)
+    kind = _kind_of(inner)
+    convert: Callable[[Any], Any]
+    if kind.name == "vector":
+        width, name = kind.width, f.name
+        convert = lambda v: _floats(v, width, name)  # noqa: E731
+    elif kind.name == "number":
+        convert = float
+    elif kind.name == "integer":
+        convert = int
+    elif kind.name == "boolean":
+        convert = bool
+    elif get_origin(inner) is Literal:
+        allowed, name = get_args(inner), f.name
+
+        def convert(v: Any) -> Any:
+            text = v.value if isinstance(v, enum.Enum) else v
+            if text not in allowed:
+                msg = f"{name}: expected one of {', '.join(map(str, allowed))}, got {text!r}"
+                raise RecordingError(msg)
+            return text
+
+    else:
+        return lambda v: v
+    if nullable:
+        strict = convert
+        return lambda v: None if v is None else strict(v)
+    return convert
+
+
+def _coercers(cls: type[Record]) -> tuple[Callable[[Any], Any], ...]:
+    known = _COERCERS.get(cls)
+    if known is None:
+        known = _COERCERS[cls] = tuple(_coercer(f) for f in _fields(cls)[1:])  # after t_s
+    return known
 
 
 def _layout(cls: type[Record]) -> tuple[tuple[str, bool], ...]:

@@ -1,10 +1,12 @@
 """rollo's channel calls (``battery``, ``state``, ``imu``, …), written once on top of ``write``.
 
 Each call turns the values at hand (numpy arrays, enums, readings) into the channel's typed
-record (:mod:`rollocli.recording.channels`) and hands it to :meth:`Sink.write`. The 3D view's calls
-(poses, map, lidar, plan) likewise build Foxglove messages and hand them to
-:meth:`Sink.write_foxglove`. A concrete sink supplies only those two: how messages are stored.
-:class:`~rollocli.recording.Recorder` writes MCAP; a test double can keep them in a list.
+record (:mod:`rollocli.recording.channels`) with
+:meth:`~rollocli.recording.records.Record.of`, so the widths and types are the record's own, and
+hands it to :meth:`Sink.write`. The 3D view's calls (poses, map, lidar, plan) likewise build
+Foxglove messages and hand them to :meth:`Sink.write_foxglove`. A concrete sink supplies only
+those two: how messages are stored. :class:`~rollocli.recording.Recorder` writes MCAP; a test
+double can keep them in a list.
 
 This module needs neither mcap nor zstandard, so the autonomy, which records through a
 :class:`Sink` (:mod:`rollocli.autonomy.sink`), imports without them.
@@ -19,7 +21,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from rollocli.errors import RecordingError
 from rollocli.recording import channels as ch
 from rollocli.recording import foxglove
 from rollocli.recording.records import Record
@@ -34,19 +35,6 @@ from rollocli.vehicle import (
 )
 
 __all__ = ["Sink"]
-
-
-def _floats(values: ArrayLike, n: int, name: str) -> Any:
-    """``values`` as a tuple of ``n`` floats (typed ``Any``: the records declare the width)."""
-    array = np.asarray(values, dtype=float).reshape(-1)
-    if array.shape != (n,):
-        msg = f"{name}: expected {n} numbers, got shape {np.shape(values)}"
-        raise RecordingError(msg)
-    return tuple(array.tolist())
-
-
-def _optional(value: float | None) -> float | None:
-    return None if value is None else float(value)
 
 
 class Sink(ABC):
@@ -76,46 +64,30 @@ class Sink(ABC):
         soc: float | None,
     ) -> None:
         """Write ``/rollo/battery``: V, A (positive discharging, None unknown), W, SoC 0..1."""
-        self.write(
-            ch.TOPIC_BATTERY,
-            ch.BatteryRecord(
-                t_s, float(voltage_v), _optional(current_a), _optional(power_w), _optional(soc)
-            ),
-        )
+        self.write(ch.TOPIC_BATTERY, ch.BatteryRecord.of(t_s, voltage_v, current_a, power_w, soc))
 
     def mode(self, t_s: float, mode: Mode) -> None:
         """Write ``/rollo/mode`` (call every controller cycle, or on change and at 1 Hz)."""
-        self.write(ch.TOPIC_MODE, ch.ModeRecord(t_s, Mode(mode).value))
+        self.write(ch.TOPIC_MODE, ch.ModeRecord.of(t_s, mode))
 
     def state(self, topic: str, t_s: float, state: StateEstimate) -> None:
         """Write a ``rollo.State.v1`` on ``topic`` (``/rollo/state/truth`` or ``.../estimate``).
 
         ``t_s`` is the log time (when the state was known); ``state.t_s`` is not recorded.
         """
-        self.write(
-            topic,
-            ch.StateRecord(
-                t_s,
-                _floats(state.p_world_m, 3, "p_world_m"),
-                _floats(state.v_world_m_s, 3, "v_world_m_s"),
-                _floats(state.q_wb_xyzw, 4, "q_wb_xyzw"),
-                _floats(state.w_body_rad_s, 3, "w_body_rad_s"),
-                bool(state.valid),
-            ),
+        s = state
+        record = ch.StateRecord.of(
+            t_s, s.p_world_m, s.v_world_m_s, s.q_wb_xyzw, s.w_body_rad_s, s.valid
         )
+        self.write(topic, record)
 
     def attitude_target(self, target: AttitudeTarget) -> None:
         """Write ``/rollo/setpoint/attitude`` at ``target.t_s``."""
-        self.write(
-            ch.TOPIC_ATTITUDE_SETPOINT,
-            ch.AttitudeTargetRecord(
-                target.t_s,
-                _floats(target.q_wb_xyzw, 4, "q_wb_xyzw"),
-                float(target.throttle),
-                _optional(target.yaw_rate_rad_s),
-                target.profile.value,
-            ),
+        t = target
+        record = ch.AttitudeTargetRecord.of(
+            t.t_s, t.q_wb_xyzw, t.throttle, t.yaw_rate_rad_s, t.profile
         )
+        self.write(ch.TOPIC_ATTITUDE_SETPOINT, record)
 
     def motion_setpoint(
         self,
@@ -128,17 +100,10 @@ class Sink(ABC):
         mode: Mode,
     ) -> None:
         """Write ``/rollo/setpoint/motion``: (3,) ENU vectors, heading or None, the mode."""
-        self.write(
-            ch.TOPIC_MOTION_SETPOINT,
-            ch.MotionSetpointRecord(
-                t_s,
-                _floats(p_world_m, 3, "p_world_m"),
-                _floats(v_world_m_s, 3, "v_world_m_s"),
-                _floats(a_world_m_s2, 3, "a_world_m_s2"),
-                _optional(yaw_rad),
-                Mode(mode).value,
-            ),
+        record = ch.MotionSetpointRecord.of(
+            t_s, p_world_m, v_world_m_s, a_world_m_s2, yaw_rad, Mode(mode)
         )
+        self.write(ch.TOPIC_MOTION_SETPOINT, record)
 
     def terms(self, t_s: float, terms: Mapping[str, float | None]) -> None:
         """Write ``/rollo/control/terms``: any named numbers of the controller's internals."""
@@ -147,42 +112,25 @@ class Sink(ABC):
 
     def motors(self, t_s: float, thrust_n: ArrayLike, command_n: ArrayLike) -> None:
         """Write ``/rollo/motors``: actual and commanded thrust of rotors 0..3, N."""
-        self.write(
-            ch.TOPIC_MOTORS,
-            ch.MotorsRecord(
-                t_s, _floats(thrust_n, 4, "thrust_n"), _floats(command_n, 4, "command_n")
-            ),
-        )
+        self.write(ch.TOPIC_MOTORS, ch.MotorsRecord.of(t_s, thrust_n, command_n))
 
     def imu(self, reading: ImuReading) -> None:
         """Write ``/rollo/sensors/imu`` at ``reading.t_s``."""
-        self.write(
-            ch.TOPIC_IMU,
-            ch.ImuRecord(
-                reading.t_s,
-                _floats(reading.gyro_body_rad_s, 3, "gyro_body_rad_s"),
-                _floats(reading.accel_body_m_s2, 3, "accel_body_m_s2"),
-            ),
-        )
+        r = reading
+        self.write(ch.TOPIC_IMU, ch.ImuRecord.of(r.t_s, r.gyro_body_rad_s, r.accel_body_m_s2))
 
     def height_down(self, reading: RangeReading) -> None:
         """Write ``/rollo/sensors/height_down`` (range None when out of range)."""
-        self.write(ch.TOPIC_HEIGHT_DOWN, ch.RangeRecord(reading.t_s, _optional(reading.range_m)))
+        self.write(ch.TOPIC_HEIGHT_DOWN, ch.RangeRecord.of(reading.t_s, reading.range_m))
 
     def height_up(self, reading: RangeReading) -> None:
         """Write ``/rollo/sensors/height_up`` (range None when out of range)."""
-        self.write(ch.TOPIC_HEIGHT_UP, ch.RangeRecord(reading.t_s, _optional(reading.range_m)))
+        self.write(ch.TOPIC_HEIGHT_UP, ch.RangeRecord.of(reading.t_s, reading.range_m))
 
     def wheels(self, reading: WheelReading) -> None:
         """Write ``/rollo/sensors/wheels``: left and right angle and rate."""
-        self.write(
-            ch.TOPIC_WHEELS,
-            ch.WheelsRecord(
-                reading.t_s,
-                _floats(reading.angle_rad, 2, "angle_rad"),
-                _floats(reading.rate_rad_s, 2, "rate_rad_s"),
-            ),
-        )
+        r = reading
+        self.write(ch.TOPIC_WHEELS, ch.WheelsRecord.of(r.t_s, r.angle_rad, r.rate_rad_s))
 
     def event(self, t_s: float, kind: str, text: str) -> None:
         """Write ``/rollo/events``: ``kind`` is ``mode``, ``failure``, ``collision``, ..."""

@@ -40,6 +40,7 @@ from rollocli.recording import (
     TOPIC_WHEELS,
     BatteryRecord,
     EventRecord,
+    Record,
     Recorder,
     StateRecord,
     VehicleShape,
@@ -372,6 +373,41 @@ def test_records_round_trip_through_their_json() -> None:
     assert EventRecord.from_json(json.loads(json.dumps(event.to_json()))) == event
     state = StateRecord(0.1, (1.0, 2.0, 3.0), (0.0,) * 3, (0.0, 0.0, 0.0, 1.0), (0.0,) * 3, False)
     assert StateRecord.from_json(json.loads(json.dumps(state.to_json()))) == state
+
+
+def test_record_of_makes_values_what_the_fields_declare() -> None:
+    # Record.of is what every Sink call builds its record with: widths and types are the record's.
+    state = StateRecord.of(
+        0.5, np.array([1, 2, 3]), [0, 0, 0], np.array([0.0, 0.0, 0.0, 1.0]), (0, 0, 0), np.True_
+    )
+    assert state == StateRecord(
+        0.5, (1.0, 2.0, 3.0), (0.0,) * 3, (0.0, 0.0, 0.0, 1.0), (0.0,) * 3, True
+    )
+    assert all(type(c) is float for c in state.p_world_m)
+    assert type(state.valid) is bool
+    battery = BatteryRecord.of(0.0, np.float32(24.5), None, np.int64(12), None)
+    assert battery == BatteryRecord(0.0, 24.5, None, 12.0, None)
+    assert type(battery.power_w) is float
+    assert CHANNELS[TOPIC_MODE].of(0.0, Mode.FLYING).to_json()["mode"] == "flying"
+    with pytest.raises(RecordingError, match="q_wb_xyzw: expected 4 numbers"):
+        StateRecord.of(0.0, (0, 0, 0), (0, 0, 0), (0, 0, 1), (0, 0, 0), True)
+    with pytest.raises(RecordingError, match="mode: expected one of rolling"):
+        CHANNELS[TOPIC_MODE].of(0.0, "swimming")
+    with pytest.raises(TypeError, match="takes 2 values after t_s, got 1"):
+        CHANNELS[TOPIC_IMU].of(0.0, (0, 0, 0))
+
+
+def test_schema_names_follow_the_class_names() -> None:
+    names = {r.__name__: r.SCHEMA_NAME for r in CHANNELS.values()}
+    assert names["AttitudeTargetRecord"] == "rollo.AttitudeTarget.v1"
+    assert names["HybridPathRecord"] == "rollo.HybridPath.v1"
+    assert names["TuneStepRecord"] == "rollo.TuneStep.v1"
+
+    class StateRecord2(Record, name="State", version=2):
+        """A later State."""
+
+    assert StateRecord2.SCHEMA_NAME == "rollo.State.v2"
+    assert StateRecord2.json_schema()["title"] == "rollo.State.v2"
 
 
 def test_typed_reading_refuses_another_schema(run_path: Path) -> None:
