@@ -205,8 +205,8 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
     computed from that voxel's offset with scipy's own arithmetic (offset × resolution, squared,
     summed x, y, z, square root, float32), so it is the value of the full transform. Where two
     obstacle voxels are equally near the two may differ in the last bit of the float64 distance,
-    which the float32 result does not keep (``tests/mapping/test_obstacle_lookup.py`` checks the whole
-    grid of the course, voxel for voxel).
+    which the float32 result does not keep (``tests/mapping/test_obstacle_lookup.py`` checks a
+    noisy course's whole grid, voxel for voxel).
     """
     out = np.full(voxels.shape[0], np.inf, dtype=np.float32)
     if voxels.shape[0] == 0:
