@@ -66,14 +66,15 @@ def rtf(rolling: bool, lidar: bool, method: LidarMethod, boxes: list[Box]) -> fl
 
 
 def scan_ms(method: LidarMethod, boxes: list[Box], repeats: int = 30) -> float:
-    """Median wall-clock milliseconds of one noise-free scan at 1 m height."""
+    """Median CPU milliseconds of one noise-free scan at 1 m height (``time.process_time``, all of
+    this process's threads: other load on the machine does not count, pybullet's threads do)."""
     profile = load_profile()
     plant = Plant(profile, boxes, start_p_world_m=(0.0, 0.0, 1.0), lidar=False)
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         plant.lidar_ranges_m(method)
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     plant.close()
     return float(np.median(times)) * 1e3
 
@@ -94,7 +95,7 @@ def main() -> None:
             f"  hover, lidar {lid.rate_hz:g} Hz ({rays} rays, {method:6s}, 30 boxes) "
             f"RTF {value:6.1f}x"
         )
-    print(f"lidar scan, {rays} rays, median of 30")
+    print(f"lidar scan, {rays} rays, median of 30 (CPU time)")
     for label, boxes in (("empty world", []), ("30 boxes", world)):
         for method in methods:
             print(f"  {label:12s} {method:6s} {scan_ms(method, boxes):7.2f} ms")
