@@ -21,6 +21,7 @@ from rollocli.config import DEFAULT_PROFILE
 __all__ = [
     "AUTOPILOTS",
     "FINITE",
+    "FOLDER",
     "OUTPUTS_META_KEY",
     "POSITIVE",
     "FiniteFloat",
@@ -91,6 +92,9 @@ class FiniteFloat(click.ParamType[float]):
 
 #: A finite number: a step that may go either way.
 FINITE = FiniteFloat()
+
+#: A folder rollo reads or fills (it need not exist yet; a file of that name is refused).
+FOLDER = click.Path(file_okay=False, path_type=Path)
 
 
 class PositiveFloat(FiniteFloat):

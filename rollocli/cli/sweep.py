@@ -18,7 +18,7 @@ from typing import Any
 import click
 
 from rollocli.cli.main import run_guarded
-from rollocli.cli.options import json_option
+from rollocli.cli.options import FOLDER, json_option
 
 __all__ = ["sweep"]
 
@@ -54,13 +54,13 @@ def _sigterm(signum: int, frame: FrameType | None) -> None:
 @click.argument("sweep_file", metavar="FILE")
 @click.option(
     "--out",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=FOLDER,
     default=None,
     help="Output folder (default runs/sweep-<name>/).",
 )
 @click.option(
     "--resume",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=FOLDER,
     default=None,
     metavar="DIR",
     help="Finish the sweep in DIR: runs already there are not run again.",
@@ -230,11 +230,11 @@ def _report_out(rows: list[dict[str, Any]], *, as_json: bool, plot: Path | None)
 
 
 @sweep.command("report")
-@click.argument("folder", metavar="DIR", type=click.Path(file_okay=False, path_type=Path))
+@click.argument("folder", metavar="DIR", type=FOLDER)
 @json_option
 @click.option(
     "--plot",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=FOLDER,
     default=None,
     metavar="DIR",
     help="Draw J/m per group and energy against each swept value into DIR.",

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 
 from rollocli.cli.main import run_guarded
-from rollocli.cli.options import FINITE, json_option, profile_option, seed_option
+from rollocli.cli.options import FINITE, FOLDER, json_option, profile_option, seed_option
 from rollocli.config import load_profile, resolve
 from rollocli.errors import UsageError
 from rollocli.tune.experiments import AXES, StepResult, axis_spec, run_step
@@ -85,7 +85,7 @@ def _line(result: StepResult) -> str:
 @click.option(
     "--out",
     "out_dir",
-    type=click.Path(file_okay=False, path_type=Path),
+    type=FOLDER,
     default=Path("runs/tune"),
     show_default=True,
     help="Folder for the PNGs (step_<axis>.png) and the runs' MCAP (step_<axis>.mcap).",

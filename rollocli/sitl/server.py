@@ -36,13 +36,10 @@ import numpy as np
 
 from rollocli.errors import LinkError
 from rollocli.geometry.frames import (
-    enu_to_ned,
     flu_to_frd,
     frd_to_flu,
     ned_to_enu,
-    quat_enu_flu_to_ned_frd_wxyz,
     quat_ned_frd_wxyz_to_enu_flu,
-    quat_rotate_xyzw,
     yaw_from_quat_xyzw,
 )
 from rollocli.mavlink import (
@@ -53,7 +50,7 @@ from rollocli.mavlink import (
     msg_id,
     open_mavlink,
 )
-from rollocli.mavlink.fields import attitude_ned_frd, quat_ned_frd_wxyz_from_euler
+from rollocli.mavlink.fields import NedState, quat_ned_frd_wxyz_from_euler
 from rollocli.sitl.ardupilot import ArduCopterStack
 from rollocli.sitl.modes import Behaviour
 from rollocli.sitl.params import ParamTable
@@ -489,50 +486,47 @@ class MavlinkPlant(ThreadedServer):
             )
         )
 
-    def _attitude_ned(self) -> tuple[Any, tuple[float, float, float], Any]:
-        """(q_ned_frd w,x,y,z; roll, pitch, yaw in NED; body rates FRD) of the estimate."""
+    def _attitude_ned(self) -> NedState:
+        """The estimate (the truth before there is one) in MAVLink's frames: the attitude is
+        streamed from boot, as an autopilot's own AHRS does."""
         est = self.plant.estimate()
-        if est is None:
-            est = self.plant.truth()
-        q_wxyz, euler = attitude_ned_frd(est.q_wb_xyzw)
-        return q_wxyz, euler, flu_to_frd(est.w_body_rad_s)
+        return NedState.of(self.plant.truth() if est is None else est)
 
     def _send_attitude(self) -> None:
-        _, (roll, pitch, yaw), w = self._attitude_ned()
-        self._send(self._mav.attitude_encode(self._time_boot_ms(), roll, pitch, yaw, *_vec3(w)))
+        ned = self._attitude_ned()
+        roll, pitch, yaw = ned.euler_ned_frd_rad
+        w = _vec3(ned.w_frd_rad_s)
+        self._send(self._mav.attitude_encode(self._time_boot_ms(), roll, pitch, yaw, *w))
 
     def _send_attitude_quaternion(self) -> None:
-        q, _, w = self._attitude_ned()
-        self._send(self._mav.attitude_quaternion_encode(self._time_boot_ms(), *_vec4(q), *_vec3(w)))
+        ned = self._attitude_ned()
+        q, w = _vec4(ned.q_ned_frd_wxyz), _vec3(ned.w_frd_rad_s)
+        self._send(self._mav.attitude_quaternion_encode(self._time_boot_ms(), *q, *w))
 
     def _send_local_position(self) -> None:
         est = self.plant.estimate()
         if est is None:
             return
-        p = enu_to_ned(est.p_world_m)
-        v = enu_to_ned(est.v_world_m_s)
-        self._send(self._mav.local_position_ned_encode(self._time_boot_ms(), *_vec3(p), *_vec3(v)))
+        ned = NedState.of(est)
+        p, v = _vec3(ned.p_ned_m), _vec3(ned.v_ned_m_s)
+        self._send(self._mav.local_position_ned_encode(self._time_boot_ms(), *p, *v))
 
     def _send_odometry(self) -> None:
         est = self.plant.estimate()
         if est is None:
             return
-        p = enu_to_ned(est.p_world_m)
-        q = quat_enu_flu_to_ned_frd_wxyz(est.q_wb_xyzw)
-        # ODOMETRY's velocity is in the child (body) frame.
-        v_body_frd = flu_to_frd(quat_rotate_xyzw(_conj(est.q_wb_xyzw), est.v_world_m_s))
-        w = flu_to_frd(est.w_body_rad_s)
+        ned = NedState.of(est)
         unknown = [math.nan] + [0.0] * 20
         quality = 100 if est.valid else 0
         self._send(
             self._mav.odometry_encode(
                 int(self.scheduler.time_s * 1e6),
                 _mav.MAV_FRAME_LOCAL_NED,
-                _mav.MAV_FRAME_BODY_FRD,
-                *_vec3(p),
-                [float(c) for c in q],
-                *_vec3(v_body_frd),
-                *_vec3(w),
+                _mav.MAV_FRAME_BODY_FRD,  # ODOMETRY's velocity is in the child (body) frame
+                *_vec3(ned.p_ned_m),
+                [float(c) for c in ned.q_ned_frd_wxyz],
+                *_vec3(ned.v_body_frd_m_s),
+                *_vec3(ned.w_frd_rad_s),
                 unknown,
                 unknown,
                 0,
@@ -870,8 +864,3 @@ def _vec3(v: Any) -> tuple[float, float, float]:
 def _vec4(v: Any) -> tuple[float, float, float, float]:
     """The four components of a quaternion ``v`` as Python floats."""
     return float(v[0]), float(v[1]), float(v[2]), float(v[3])
-
-
-def _conj(q: Any) -> tuple[float, float, float, float]:
-    x, y, z, w = (float(c) for c in q)
-    return (-x, -y, -z, w)
