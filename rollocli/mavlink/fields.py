@@ -65,6 +65,7 @@ class NedState:
         euler_ned_frd_rad: the same attitude as roll, pitch, yaw (Z-Y-X).
         w_frd_rad_s: body rates, FRD.
         v_body_frd_m_s: the velocity in the FRD body frame (ODOMETRY's child frame).
+        valid: the state's own flag (false while localisation is lost).
     """
 
     p_ned_m: NDArray[np.float64]
@@ -73,6 +74,7 @@ class NedState:
     euler_ned_frd_rad: tuple[float, float, float]
     w_frd_rad_s: NDArray[np.float64]
     v_body_frd_m_s: NDArray[np.float64]
+    valid: bool
 
     @classmethod
     def of(cls, state: StateEstimate) -> NedState:
@@ -87,4 +89,5 @@ class NedState:
             euler_ned_frd_rad=euler,
             w_frd_rad_s=flu_to_frd(state.w_body_rad_s),
             v_body_frd_m_s=flu_to_frd(v_body_flu),
+            valid=bool(state.valid),
         )

@@ -503,21 +503,24 @@ class MavlinkPlant(ThreadedServer):
         q, w = _vec4(ned.q_ned_frd_wxyz), _vec3(ned.w_frd_rad_s)
         self._send(self._mav.attitude_quaternion_encode(self._time_boot_ms(), *q, *w))
 
-    def _send_local_position(self) -> None:
+    def _estimate_ned(self) -> NedState | None:
+        """The navigation estimate in MAVLink's frames; None before the first one."""
         est = self.plant.estimate()
-        if est is None:
+        return None if est is None else NedState.of(est)
+
+    def _send_local_position(self) -> None:
+        ned = self._estimate_ned()
+        if ned is None:
             return
-        ned = NedState.of(est)
         p, v = _vec3(ned.p_ned_m), _vec3(ned.v_ned_m_s)
         self._send(self._mav.local_position_ned_encode(self._time_boot_ms(), *p, *v))
 
     def _send_odometry(self) -> None:
-        est = self.plant.estimate()
-        if est is None:
+        ned = self._estimate_ned()
+        if ned is None:
             return
-        ned = NedState.of(est)
         unknown = [math.nan] + [0.0] * 20
-        quality = 100 if est.valid else 0
+        quality = 100 if ned.valid else 0
         self._send(
             self._mav.odometry_encode(
                 int(self.scheduler.time_s * 1e6),
