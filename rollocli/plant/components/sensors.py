@@ -279,7 +279,9 @@ class Lidar(Component):
         lid = self.spec
         ranges = self.ranges_m(state, self.method)
         ranges = ranges + lid.noise_m * self.rng.standard_normal(ranges.shape[0])
-        keep = np.isfinite(ranges) & (ranges >= lid.min_range_m) & (ranges <= lid.max_range_m)
+        keep = np.flatnonzero(
+            np.isfinite(ranges) & (ranges >= lid.min_range_m) & (ranges <= lid.max_range_m)
+        )
         points = self.directions[keep] * ranges[keep, None]
         points[:, 2] += lid.mount_height_m
         self.reading = PointCloud(state.t_s, points, int(self.directions.shape[0]))
