@@ -1,6 +1,7 @@
 """Benchmark: one lidar scan into the occupancy map, and the distance transform at map rate.
 
 Run: ``python bench/mapping_speed.py [--repeat N]``. Prints medians in milliseconds of CPU time.
+``--scans N`` only integrates N scans (for instruction counts under callgrind, see its help).
 
 The world is a serpentine test course (10 m × 8 m, six 1.2 m corridors joined by hairpins, 1.5 m
 walls under a ceiling, three 0.4 m obstacles), built from boxes; the scan is a VLP-16-like
@@ -116,6 +117,14 @@ def main() -> None:
     """Run the benchmark and print the medians."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=50)
+    parser.add_argument(
+        "--scans",
+        type=int,
+        default=None,
+        help="only integrate this many scans into the run map + local window, print nothing: "
+        "run under valgrind --tool=callgrind with 40 and with 0, the difference / 40 is the "
+        "instructions per scan, whatever the machine's load",
+    )
     args = parser.parse_args()
     profile = load_profile()
     envelope = VehicleEnvelope.from_profile(profile)
@@ -123,6 +132,11 @@ def main() -> None:
     q = np.array([0.0, 0.0, 0.0, 1.0])
     poses = [(0.8, 0.7, 0.2), (5.0, 3.3, 0.2), (9.2, 6.0, 0.2), (4.0, 7.2, 0.8)]
     clouds = [scan_at(p, boxes, profile.sensors.lidar.mount_height_m) for p in poses]
+    if args.scans is not None:
+        counted = Mapper(BOUNDS, profile)
+        for k in range(args.scans):
+            counted.integrate_scan(clouds[k % len(poses)], poses[k % len(poses)], q)
+        return
     n_rays = clouds[0].ray_count
     n_pts = statistics.median(c.points_body_m.shape[0] for c in clouds)
 
