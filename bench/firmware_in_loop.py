@@ -32,6 +32,7 @@ import argparse
 import contextlib
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -169,7 +170,15 @@ def analyse(log: Path) -> dict[str, Any]:
     if code != 0:
         return {"error": out.strip().splitlines()[-1] if out.strip() else f"exit {code}"}
     doc: dict[str, Any] = json.loads(out)
-    return {k: v for k, v in doc["per_mode"].items() if v}
+    per_mode = {k: v for k, v in doc["per_mode"].items() if v}
+    per_mode["total"] = {"time_s": doc.get("duration_s"), "energy_j": doc.get("energy_j")}
+    return per_mode
+
+
+def _plant_energy_j(bridge_log: Path) -> float | None:
+    """The plant's own energy at the bridge's last status line (``energy=… kJ``), the truth."""
+    found = re.findall(r"energy=([0-9.]+) kJ", bridge_log.read_text(encoding="utf-8"))
+    return 1000.0 * float(found[-1]) if found else None
 
 
 def _firmware(
@@ -290,7 +299,13 @@ def report(sim: dict[str, Any], rows: list[tuple[str, dict[str, Any]]]) -> list[
     return lines
 
 
-def run_one(autopilot: str, path: Path, sim: dict[str, Any], out_dir: Path) -> None:
+def run_one(
+    autopilot: str,
+    path: Path,
+    sim: dict[str, Any],
+    out_dir: Path,
+    overrides: tuple[str, ...] = (),
+) -> None:
     home = Home()
     mission = load_mission(MISSION)
     work = Path(tempfile.mkdtemp(prefix=f"rollo-{autopilot}-", dir=out_dir))
@@ -322,6 +337,9 @@ def run_one(autopilot: str, path: Path, sim: dict[str, Any], out_dir: Path) -> N
         if autopilot == "px4":
             hover = f"MPC_THR_HOVER={load_profile().hover_throttle:.3f}"
             params += [*_px4_geometry_params(), hover]
+        # --param NAME=VALUE of the bench replaces the default of the same name (tuning runs).
+        names = {o.split("=", 1)[0] for o in overrides}
+        params = [p for p in params if p.split("=", 1)[0] not in names] + list(overrides)
         for p in params:
             fly += ["--param", p]
         # The EKF needs its GPS lock (and ArduPilot SIM_GPS1_LCKTIME) before the pre-flight's
@@ -342,6 +360,17 @@ def run_one(autopilot: str, path: Path, sim: dict[str, Any], out_dir: Path) -> N
     rows.append((f"{autopilot} log", analyse(logs[-1]) if logs else {"error": "no log found"}))
     for line in report(sim, rows):
         print(line)
+    truth = _plant_energy_j(bridge_log)
+    totals = [
+        f"{name} {v['total']['energy_j'] / 1000.0:.1f} kJ over {v['total']['time_s']:.0f} s"
+        for name, v in rows
+        if v.get("total", {}).get("energy_j") is not None
+    ]
+    if truth is not None:
+        print(
+            f"  energy, whole log: plant (truth, firmware boot to stop) {truth / 1000.0:.1f} kJ; "
+            + "; ".join(totals)
+        )
     print(f"  logs kept in {work}")
 
 
@@ -351,6 +380,13 @@ def main() -> int:
     parser.add_argument("--ardupilot", type=Path, default=os.environ.get("ROLLO_ARDUPILOT_SITL"))
     parser.add_argument("--only", choices=["px4", "ardupilot"])
     parser.add_argument("--out", type=Path, default=Path(tempfile.gettempdir()))
+    parser.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="rollo fly --param for the firmware run, replacing the bench's default of that name",
+    )
     opts = parser.parse_args()
     builds = {"px4": opts.px4, "ardupilot": opts.ardupilot}
     wanted = [opts.only] if opts.only else ["px4", "ardupilot"]
@@ -376,7 +412,7 @@ def main() -> int:
             if any(m.startswith(name) for m in missing):
                 print(f"{name}: skipped, " + next(m for m in missing if m.startswith(name)))
                 continue
-            run_one(name, builds[name], sim, opts.out)
+            run_one(name, builds[name], sim, opts.out, tuple(opts.param))
     return 0
 
 

@@ -84,6 +84,8 @@ class BridgeStatus:
         thrust_n: motor thrusts (plant rotor order).
         stalls: waits for the autopilot that timed out (PX4 lockstep).
         endpoint: where the bridge listens.
+        energy_j: the plant's battery energy drawn so far (the truth the firmware's log and
+            ``rollo fly``'s MCAP are checked against).
     """
 
     connected: bool
@@ -95,6 +97,7 @@ class BridgeStatus:
     thrust_n: tuple[float, ...]
     stalls: int
     endpoint: str = ""
+    energy_j: float = 0.0
 
     @property
     def slips(self) -> int:
@@ -108,7 +111,8 @@ class BridgeStatus:
         link = "connected" if self.connected else "waiting for the autopilot"
         return (
             f"t={self.t_s:7.2f} s  {link}, {state}  pos=({x:+.2f}, {y:+.2f}, {z:+.2f}) m  "
-            f"thrust={sum(self.thrust_n):5.1f} N  frames={self.frames}  stalls={self.stalls}"
+            f"thrust={sum(self.thrust_n):5.1f} N  frames={self.frames}  stalls={self.stalls}  "
+            f"energy={self.energy_j / 1000.0:.2f} kJ"
         )
 
 
@@ -208,6 +212,7 @@ class PhysicsBridge(ThreadedServer):
             thrust_n=tuple(float(t) for t in self.plant.rotor_thrusts_n()),
             stalls=self.stalls,
             endpoint=self.endpoint,
+            energy_j=float(self.plant.energy_j()),
         )
 
     def status(self) -> BridgeStatus:

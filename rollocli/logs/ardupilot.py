@@ -239,11 +239,17 @@ def _df_height(arrays: dict[str, FloatArray]) -> Signal | None:
 def _df_armed(arrays: dict[str, FloatArray]) -> Signal | None:
     """Armed (1) or disarmed (0) from ARM.ArmState, else from the ARMED/DISARMED events.
 
-    Events are transitions: before the first one the vehicle was in the other state.
+    Events are transitions: before the first one the vehicle was in the other state. An ARM
+    record with the state armed is the arming itself, so before it the vehicle was disarmed
+    (a log opened at boot, ``LOG_DISARMED 1``, has it after 40 s on the ground disarmed); a
+    disarmed one may also be the state written when the log opened, so it is held backwards.
     """
     if "ARM" in arrays and np.isfinite(arrays["ARM"][:, 1]).any():
-        arm = arrays["ARM"]
-        return Signal(arm[:, 0], (arm[:, 1] > 0).astype(float), "ARM.ArmState")
+        arm = arrays["ARM"][np.isfinite(arrays["ARM"][:, 1])]
+        t_s, state = arm[:, 0], (arm[:, 1] > 0).astype(float)
+        if state[0] > 0 and t_s[0] > 0.0:
+            t_s, state = np.concatenate([[0.0], t_s]), np.concatenate([[0.0], state])
+        return Signal(t_s, state, "ARM.ArmState")
     if "EV" not in arrays:
         return None
     ev = arrays["EV"]
