@@ -8,7 +8,7 @@ autopilot's own (:mod:`rollocli.sitl.px4`, :mod:`rollocli.sitl.ardupilot`).
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 from rollocli.mavlink.vocabulary import Autopilot, AutopilotMode, mode_by_name
 
@@ -31,12 +31,12 @@ class Behaviour(enum.Enum):
     TAKEOFF = "takeoff"
 
 
-@dataclass(frozen=True)
-class ModeSpec:
-    """One flight mode of one emulated autopilot.
+@dataclass(frozen=True, kw_only=True)
+class ModeSpec(AutopilotMode):
+    """One flight mode of one emulated autopilot: the vocabulary's mode (its name and numbers)
+    and what the sitl does in it.
 
     Attributes:
-        mode: the mode's name and numbers (the MAVLink vocabulary).
         behaviour: what the mode does (see :class:`Behaviour`).
         armable: arming is allowed in this mode (ArduCopter refuses LAND and RTL; PX4 refuses
             manual modes without RC and LAND).
@@ -44,20 +44,9 @@ class ModeSpec:
             do, except ArduCopter's GUIDED_NOGPS).
     """
 
-    mode: AutopilotMode
     behaviour: Behaviour
     armable: bool = True
     positional: bool = False
-
-    @property
-    def name(self) -> str:
-        """The autopilot's name of the mode (``OFFBOARD``, ``AUTO.LOITER``, ``GUIDED``)."""
-        return self.mode.name
-
-    @property
-    def custom_mode(self) -> int:
-        """HEARTBEAT ``custom_mode``."""
-        return self.mode.custom_mode
 
 
 def spec(
@@ -74,4 +63,10 @@ def spec(
     """
     if positional is None:
         positional = behaviour in (Behaviour.HOLD, Behaviour.EXTERNAL, Behaviour.TAKEOFF)
-    return ModeSpec(mode_by_name(autopilot, name), behaviour, armable, positional)
+    mode = mode_by_name(autopilot, name)
+    return ModeSpec(
+        **{f.name: getattr(mode, f.name) for f in fields(AutopilotMode)},
+        behaviour=behaviour,
+        armable=armable,
+        positional=positional,
+    )
