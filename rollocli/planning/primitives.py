@@ -150,7 +150,7 @@ class ObstaclePoints:
             keep &= pts[:, 2] > min_z_m
         if max_z_m is not None:
             keep &= pts[:, 2] < max_z_m
-        pts = pts[keep]
+        pts = pts[np.flatnonzero(keep)]
         if pts.shape[0] == 0:
             return cls(pts, None, z_scale)
         # One point per 5 cm cell (the first, a real return): a wall a metre away holds a
@@ -233,6 +233,8 @@ class LocalPlanner:
         """Precompute the arcs and the polynomial weights at the query times."""
         self.options = options or LocalPlannerOptions()
         self.envelope = VehicleEnvelope.from_profile(profile)
+        #: Share of the last flying cycle's query points with an obstacle near (a cost hint only).
+        self._near_fraction = 0.0
         o = self.options
         span = math.radians(o.azimuth_span_deg)
         self._azimuths = np.linspace(-span, span, o.azimuth_count)
@@ -309,7 +311,9 @@ class LocalPlanner:
                 ci = ci[local_map.contains_index(ci)]
                 vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
                 ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
-                voxels = voxels[~np.isin(vkey, ckey)]
+                has_point = np.zeros(local_map.size, dtype=bool)  # np.isin by a lookup table
+                has_point[ckey] = True
+                voxels = voxels[np.flatnonzero(~has_point[vkey])]
         z_scale = 1.0 if mode is Mode.ROLLING else self.radius_m(mode) / self.half_height_m()
         return ObstaclePoints.build(cloud, voxels, p, crop, min_z, max_z, z_scale)
 
@@ -432,16 +436,24 @@ class LocalPlanner:
         bound = math.hypot(o.buffer_m, (H + max(o.buffer_m - R, 0.0)) * s) + 1e-9
         qs = q * np.array([1.0, 1.0, s])
         out = np.full(q.shape[0], np.inf)
-        # Most query points have nothing within the bound: one nearest-point query finds them.
-        near, _ = obstacles.tree.query(qs, k=1, distance_upper_bound=bound)
-        some = np.flatnonzero(np.isfinite(near))
-        if some.shape[0] == 0:
-            return out
+        # In the open most query points have nothing within the bound: one nearest-point query
+        # finds them. In a corridor nearly all have, and that query is skipped (the candidates'
+        # query finds nothing for the others just the same); the last cycle tells which.
+        if self._near_fraction > 0.5:
+            some = np.arange(q.shape[0])
+        else:
+            near, _ = obstacles.tree.query(qs, k=1, distance_upper_bound=bound)
+            some = np.flatnonzero(np.isfinite(near))
+            self._near_fraction = some.shape[0] / max(q.shape[0], 1)
+            if some.shape[0] == 0:
+                return out
         n = obstacles.points_m.shape[0]
         k = min(_CANDIDATES, n)
         _, idx = obstacles.tree.query(qs[some], k=k, distance_upper_bound=bound)
         idx = np.asarray(idx).reshape(some.shape[0], k)
         valid = idx < n
+        if self._near_fraction > 0.5:
+            self._near_fraction = float(valid[:, 0].mean()) if valid.shape[0] else 0.0
         rel = obstacles.points_m[np.where(valid, idx, 0)] - q[some, None, :]
         gap = np.maximum(np.hypot(rel[..., 0], rel[..., 1]) - R, np.abs(rel[..., 2]) - H)
         d = np.where(valid, R + gap, np.inf).min(axis=1)
