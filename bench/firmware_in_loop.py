@@ -284,13 +284,18 @@ def report(sim: dict[str, Any], rows: list[tuple[str, dict[str, Any]]]) -> list[
         for mode in MODES:
             v = per_mode.get(mode, {})
             ref = sim.get(mode, {})
-            cells = []
-            for key, _, scale in QUANTITIES:
+            cells: list[str] = []
+            off: list[str] = []
+            unknown: list[str] = []
+            for key, heading, scale in QUANTITIES:
                 text, ok = _cell(v.get(key), None if name == "rollo sim" else ref.get(key), scale)
                 cells.append(f" {text:>16s}")
                 if name != "rollo sim" and ok is not True:
-                    what = "unknown" if ok is None else "off by more than 15 %"
-                    failed.append(f"{name} {mode} {key} {what}")
+                    (unknown if ok is None else off).append(heading.split()[0])
+            if off:
+                failed.append(f"{name} {mode} {'/'.join(off)} > 15 %")
+            if unknown:
+                failed.append(f"{name} {mode} {'/'.join(unknown)} unknown")
             lines.append(f"  {name:16s} {mode:8s}" + "".join(cells))
     if failed:
         lines.append("  verdict: NOT within 15 % per mode (" + "; ".join(failed) + ")")
