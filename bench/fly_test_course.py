@@ -23,7 +23,7 @@ from rollocli.plant import Plant
 from rollocli.sitl import MavlinkPlant
 
 PARAMS = {
-    "px4": ["COM_OBL_RC_ACT=4", "COM_DISARM_LAND=-1", "COM_DISARM_PRFLT=-1"],
+    "px4": ["COM_OBL_RC_ACT=4"],  # rollo sets COM_DISARM_LAND/PRFLT -1 itself while rolling
     "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5", "MAV_GCS_SYSID=245"],
 }
 

@@ -123,7 +123,11 @@ def fly(
 
     Connects, prints the pre-flight report (heartbeat, position, battery, start, geofence and the
     autopilot's failsafe, hover and land-detector parameters), asks before arming unless --yes,
-    flies, lands and disarms. Ctrl-C lands; a second Ctrl-C force-disarms. Exit code: 0 goal
+    flies, lands and disarms. Ctrl-C lands; a second Ctrl-C force-disarms on the ground and, in
+    the air, leaves the landing to the autopilot; Ctrl-\\ force-disarms anywhere (in the air the
+    vehicle falls). On PX4, for a mission that rolls, rollo sets COM_OBL_RC_ACT 7 and
+    COM_DISARM_LAND/PRFLT -1 while on the ground and restores yours in the air, at the landing
+    and at every exit (see the README). Exit code: 0 goal
     reached (landed and disarmed), 3 collision or geofence, 4 time-out, 5 no path, 130
     interrupted, 1 anything else (the JSON's "outcome" says which).
 
@@ -202,12 +206,15 @@ def _fly(
             mission_yaml=resolve(mission_name, "missions").read_text(encoding="utf-8"),
         )
 
-    def run_autonomy(session: FlightSession, recorder: Recorder, supervisor: Supervisor) -> str:
-        """Run the autonomy — the pipeline ``rollo sim`` runs — on the flight session."""
+    def run_autonomy(
+        session: FlightSession, recorder: Recorder, supervisor: Supervisor, flight: Profile
+    ) -> str:
+        """Run the autonomy — the pipeline ``rollo sim`` runs — on the flight session, with the
+        flight's profile (the autopilot's measured hover throttle)."""
         from rollocli.autonomy import run_mission  # noqa: PLC0415
 
         del supervisor  # the session applies it to every set-point; the runner needs only `active`
-        return run_mission(session, mission, profile, recorder).value
+        return run_mission(session, mission, flight, recorder).value
 
     reports: list[PreflightReport] = []
 
@@ -225,6 +232,7 @@ def _fly(
             run_autonomy=run_autonomy,
             on_report=on_report,
             confirm=(lambda _mode: None) if yes else _confirm,
+            notify=lambda text: click.echo(f"  {text}", err=True),
         )
     except PreflightRefusedError:
         if as_json and reports:

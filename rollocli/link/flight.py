@@ -9,7 +9,7 @@ below the autonomy: the mission runner is handed in (``run_autonomy``), never im
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -17,7 +17,16 @@ from rollocli.errors import LinkError
 from rollocli.link.errors import PreflightRefusedError
 from rollocli.link.link import Link
 from rollocli.link.pose import PoseForwarder
-from rollocli.link.preflight import PreflightReport, gather_inputs, run_preflight
+from rollocli.link.preflight import (
+    Check,
+    PreflightReport,
+    Severity,
+    autopilot_hover,
+    gather_inputs,
+    run_preflight,
+)
+from rollocli.link.protocol import Autopilot
+from rollocli.link.safety import PX4_MANAGED, ParamGuard, Stance
 from rollocli.link.session import FlightSession
 from rollocli.link.sources import UdpJsonPoseSource
 from rollocli.link.supervisor import Failsafe, Phase, Supervisor, SupervisorConfig
@@ -166,10 +175,11 @@ def fly_mission(
     profile: Profile,
     *,
     open_recorder: Callable[[], Recorder],
-    run_autonomy: Callable[[FlightSession, Recorder, Supervisor], str],
+    run_autonomy: Callable[[FlightSession, Recorder, Supervisor, Profile], str],
     runner_name: str = "rollocli.autonomy.run_mission",
     on_report: Callable[[PreflightReport], None] = lambda _r: None,
     confirm: Callable[[str], None] = lambda _mode: None,
+    notify: Callable[[str], None] = lambda _text: None,
 ) -> FlightResult:
     """Fly ``mission`` on the autopilot at ``request.url``.
 
@@ -178,17 +188,21 @@ def fly_mission(
         mission, profile: what and with which vehicle.
         open_recorder: makes the flight's MCAP (after the pre-flight passed and the operator
             agreed: a refused flight leaves no log).
-        run_autonomy: runs the mission on the session; returns its outcome's value
-            (``goal_reached``, ``collision``, ``timeout``, ``no_path``, ``running``).
+        run_autonomy: runs the mission on the session with the flight's profile (the given one
+            with the autopilot's measured hover throttle, :func:`rollocli.control.takeoff.
+            profile_with_hover`); returns its outcome's value (``goal_reached``, ``collision``,
+            ``timeout``, ``no_path``, ``running``).
         runner_name: names the runner in :attr:`FlightResult.autonomy`.
         on_report: shown the pre-flight report before anything is armed.
         confirm: asked before arming (``confirm(mode name)``; raise to decline); not in a dry run.
+        notify: told each supervisor phase change as it happens (one line).
 
     Raises:
         PreflightRefusedError: a check failed (not in a dry run).
         LinkError: the autopilot did not take a parameter, or the link failed.
     """
     from rollocli.config import Mobility  # noqa: PLC0415  (config imports nothing of link)
+    from rollocli.control.takeoff import profile_with_hover  # noqa: PLC0415
 
     link = Link.connect(
         request.url,
@@ -198,6 +212,7 @@ def fly_mission(
         dry_run=request.dry_run,
     )
     forwarder = None
+    guard: ParamGuard | None = None
     try:
         if request.pose_address is not None:
             host, port = request.pose_address
@@ -211,36 +226,56 @@ def fly_mission(
                     raise LinkError(msg)
         time.sleep(STREAMS_SETTLE_S)
         start = mission.start_p_world_m
+        inputs = gather_inputs(link)
+        rolling = mission.mobility is not Mobility.FLY_ONLY
+        hover = autopilot_hover(inputs.params, link.autopilot)
+        flight_profile = profile if hover is None else profile_with_hover(profile, hover)
         report = run_preflight(
-            gather_inputs(link),
+            inputs,
             profile,
             start_xy_m=(start[0], start[1]),
             start_tolerance_m=max(0.5, mission.tolerance_m),
             bounds_m=mission.bounds_m,
-            rolling=mission.mobility is not Mobility.FLY_ONLY,
+            rolling=rolling,
             external_pose=forwarder is not None,
         )
+        if hover is not None:
+            scale = flight_profile.rotors.max_thrust_total_n / profile.rotors.max_thrust_total_n
+            line = Check(
+                "flight hover",
+                Severity.INFO,
+                f"flying with the autopilot's hover throttle {hover:.3f} (the profile's "
+                f"{profile.hover_throttle:.3f}): thrust per throttle x{scale:.3f}",
+            )
+            report = PreflightReport(report.url, report.autopilot, (*report.checks, line))
         on_report(report)
         if not report.ok and not request.dry_run:
             raise PreflightRefusedError([(c.name, c.detail) for c in report.failed])
         if not request.dry_run:
             confirm(link.autopilot.rollo_mode_name)
+        guard = _param_guard(link, inputs.params, rolling=rolling, dry_run=request.dry_run)
+        if guard is not None and not guard.apply(Stance.GROUND):
+            values = ", ".join(f"{n}={v:g}" for n, v in guard.user.items())
+            msg = f"the autopilot did not take rollo's on-the-ground parameters (yours: {values})"
+            raise LinkError(msg)
         recorder = open_recorder()
         supervisor = Supervisor(
             SupervisorConfig(
                 bounds_m=mission.bounds_m,
                 reserve_soc=profile.battery.reserve_soc,
-                hover_throttle=profile.hover_throttle,
+                hover_throttle=flight_profile.hover_throttle,
                 dry_run=request.dry_run,
             )
         )
-        session = FlightSession(link, supervisor, recorder)
+        session = FlightSession(link, supervisor, recorder, guard=guard, notify=notify)
+        unrestored: list[str] = []
+        user_values = {} if guard is None else dict(guard.user)
         how = "running"
         waited = False
         try:
             with session.signals():
                 session.engage(report)
-                how = run_autonomy(session, recorder, supervisor)
+                how = run_autonomy(session, recorder, supervisor, flight_profile)
                 if not session.finished:
                     session.finish()
                     waited = True
@@ -250,6 +285,11 @@ def fly_mission(
                 session.finish()
                 with session.signals():
                     session.run_until_done()
+            if guard is not None:
+                unrestored = _restore(guard)
+                done = "not restored: " + ", ".join(unrestored) if unrestored else "restored"
+                session.log_event("supervisor", f"parameters {', '.join(PX4_MANAGED)} {done}")
+                guard = None
             recorder.close()
         warning = ""
         if not request.dry_run and supervisor.phase not in (Phase.DONE, Phase.KILLED):
@@ -259,6 +299,12 @@ def fly_mission(
                     f"rollo stopped with the vehicle still armed in {status.mode_name} "
                     f"({supervisor.phase.value}): the autopilot has it now; watch it land"
                 )
+        if unrestored:
+            left = " ".join(f"--param {n}={user_values[n]:g}" for n in unrestored)
+            warning = (warning + "; " if warning else "") + (
+                f"the autopilot did not confirm your {', '.join(unrestored)} back: set them "
+                f"({left})"
+            )
         return FlightResult(
             report=report,
             mission=mission.name,
@@ -273,6 +319,30 @@ def fly_mission(
             warning=warning,
         )
     finally:
+        if guard is not None:
+            _restore(guard)  # an exit before the flight began (declined, failed to engage)
         if forwarder is not None:
             forwarder.stop()
         link.close()
+
+
+def _restore(guard: ParamGuard) -> list[str]:
+    """Put the user's parameters back; the names the autopilot did not confirm."""
+    try:
+        return guard.restore()
+    except LinkError:
+        return sorted(guard.changed)
+
+
+def _param_guard(
+    link: Link, params: Mapping[str, float | int | None], *, rolling: bool, dry_run: bool
+) -> ParamGuard | None:
+    """PX4 and a mission that rolls: the parameters rollo manages per phase (link/safety.py)."""
+    if dry_run or not rolling or link.autopilot is not Autopilot.PX4:
+        return None
+    user = {n: params.get(n) for n in PX4_MANAGED}
+    if any(v is None for v in user.values()):
+        missing = ", ".join(n for n, v in user.items() if v is None)
+        msg = f"cannot read {missing}: rollo sets them per phase and must restore yours"
+        raise LinkError(msg)
+    return ParamGuard(link.params, {n: float(v) for n, v in user.items() if v is not None})

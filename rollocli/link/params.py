@@ -96,6 +96,32 @@ class Params(LinkPart):
         with c.lock:
             return {n: self._values[n][0] if n in self._values else None for n in wanted}
 
+    def cached(self, name: str) -> float | int | None:
+        """The value the autopilot last sent for ``name`` (PARAM_VALUE), or None."""
+        with self._c.lock:
+            entry = self._values.get(name)
+        return None if entry is None else entry[0]
+
+    def send_set(self, name: str, value: float) -> bool:
+        """Send PARAM_SET without waiting; the echo updates :meth:`cached`.
+
+        For the cycle that must not block (the set-point stream goes on): the parameter must
+        have been read before (its type is needed). Returns False when it was not (nothing sent).
+        """
+        with self._c.lock:
+            entry = self._values.get(name)
+        if entry is None:
+            return False
+        if self._dry.enabled:
+            self._dry.record("command", f"set {name} = {value:g}")
+            return True
+        c = self._c
+        encoded = encode_param_value(c.autopilot, value, entry[1])
+        system, component = c.target
+        kind = entry[1]
+        c.send(lambda m: m.param_set_send(system, component, name.encode(), encoded, kind))
+        return True
+
     def set(self, name: str, value: float, *, param_type: int | None = None) -> ParamResult:
         """Set a parameter (PARAM_SET) and check the autopilot's PARAM_VALUE echo.
 

@@ -43,6 +43,7 @@ __all__ = [
     "Severity",
     "Verdict",
     "advice_markdown",
+    "autopilot_hover",
     "gather_inputs",
     "params_to_read",
     "rolling_throttle",
@@ -189,7 +190,7 @@ _PX4_OBL = {
     4: "Land",
     5: "Hold",
     6: "Terminate",
-    7: "Lockdown",
+    7: "Disarm",
 }
 
 
@@ -213,6 +214,11 @@ def _value(
 
 def _com_obl_rc_act(act: float, ctx: CheckContext) -> Finding:
     text = f"{int(act)} ({_PX4_OBL.get(int(act), '?')}); offboard loss must land (4) or hold (5)"
+    if int(act) == 7:
+        text += (
+            " in the air; rollo sets 7 itself only while on the ground (left by a rollo killed "
+            "while rolling? --param COM_OBL_RC_ACT=4)"
+        )
     return _ok(int(act) in (4, 5)), text
 
 
@@ -249,12 +255,17 @@ def _px4_land_detector(ctx: CheckContext) -> Finding:
     )
 
 
-def _disabled_when_rolling(name: str, hint: str) -> Callable[[CheckContext], Finding]:
-    def judge(v: float, ctx: CheckContext) -> Finding:
-        return _ok(v <= 0), f"{v:g} s; {hint}"
+def _com_disarm_land(v: float, ctx: CheckContext) -> Finding:
+    managed = " (rollo: -1 while rolling)" if ctx.rolling else ""
+    if v > 0:
+        return Verdict.OK, f"{v:g} s: PX4 disarms this long after a landing{managed}"
+    return Verdict.WARN, f"{v:g} s: rollo dead in the air = landed and armed; set 2{managed}"
 
-    value_check = _value(name, judge)
-    return lambda ctx: value_check(ctx) if ctx.rolling else None
+
+def _com_disarm_prflt(v: float, ctx: CheckContext) -> Finding:
+    if ctx.rolling:
+        return Verdict.OK, f"{v:g} s (rollo: -1 while rolling: a rolling start never takes off)"
+    return Verdict.OK, f"{v:g} s: disarms if no take-off follows arming within this time"
 
 
 def _ekf2_ev_ctrl(ctx: CheckContext) -> Finding:
@@ -332,44 +343,78 @@ def _ek3_src1_posxy(ctx: CheckContext) -> Finding:
     )
 
 
-def _px4_if_rollo_dies(ctx: CheckContext) -> Finding:
-    """What PX4 does when rollo's set-points stop (``commander``: offboard loss after
-    COM_OF_LOSS_T runs COM_OBL_RC_ACT; ``handleAutoDisarm``: COM_DISARM_LAND after landing)."""
-    act, loss = ctx.num("COM_OBL_RC_ACT"), ctx.num("COM_OF_LOSS_T")
-    if act is None or loss is None:
-        return None
-    action = _PX4_OBL.get(int(act), "?").lower()
-    land = ctx.num("COM_DISARM_LAND")
-    stays_armed = land is None or land <= 0
-    after = "then stays armed on the ground (COM_DISARM_LAND <= 0): disarm it by hand"
-    if not stays_armed:
-        after = f"then disarms {land:g} s after landing"
-    return (
-        Verdict.WARN if stays_armed and int(act) == 4 else Verdict.INFO,
-        f"rolling or flying: {action} {loss:g} s after the last set-point, {after}",
-    )
+#: The phases of the "if rollo dies" lines, in flight order.
+DEATH_PHASES = ("ground", "rolling", "flying", "landing")
 
 
-def _ap_if_rollo_dies(ctx: CheckContext) -> Finding:
-    """What ArduCopter does when rollo stops (``mode_guided.cpp``: GUID_TIMEOUT levels and holds
-    the altitude, not the position; ``events.cpp``: FS_GCS_ENABLE after FS_GCS_TIMEOUT, only if
-    the GCS sysid is rollo's; LAND disarms once landed)."""
-    timeout = ctx.num("GUID_TIMEOUT")
-    if timeout is None:
-        return None
-    gcs = ctx.num("MAV_GCS_SYSID")
-    gcs = ctx.num("SYSID_MYGCS") if gcs is None else gcs
-    fs = ctx.num("FS_GCS_ENABLE")
-    seen = gcs is not None and int(gcs) == ctx.source_system and fs is not None and int(fs) != 0
-    fs_timeout = ctx.num("FS_GCS_TIMEOUT")
-    wait = "FS_GCS_TIMEOUT" if fs_timeout is None else f"{fs_timeout:g} s"
-    then = f"the GCS failsafe lands it {wait} after rollo's last heartbeat and disarms"
-    if not seen:
-        then = "no GCS failsafe fires: it drifts, armed, until someone lands it"
-    return (
-        Verdict.INFO if seen else Verdict.WARN,
-        f"levels and holds altitude (not position) {timeout:g} s after the last set-point; {then}",
-    )
+def _px4_disarm_after_landing(ctx: CheckContext) -> tuple[bool, str]:
+    land, prflt = ctx.num("COM_DISARM_LAND"), ctx.num("COM_DISARM_PRFLT")
+    if land is not None and land > 0:
+        return True, f"disarms {land:g} s after touchdown"
+    if ctx.rolling and prflt is not None and prflt > 0:
+        return True, f"disarms {prflt:g} s later if it never flew, else stays armed"
+    return False, "stays armed on the ground (COM_DISARM_LAND <= 0)"
+
+
+def _px4_if_rollo_dies(phase: str) -> Callable[[CheckContext], Finding]:
+    """What PX4 does in ``phase`` when rollo's set-points stop, with rollo's per-phase values
+    (:mod:`rollocli.link.safety`): ``failsafe.cpp`` runs COM_OBL_RC_ACT COM_OF_LOSS_T after the
+    last set-point (7, Disarm, is a forced disarm at once); ``Commander::handleAutoDisarm``
+    disarms COM_DISARM_LAND s after a landing."""
+
+    def check(ctx: CheckContext) -> Finding:
+        act, loss = ctx.num("COM_OBL_RC_ACT"), ctx.num("COM_OF_LOSS_T")
+        if act is None or loss is None:
+            return None
+        action = _PX4_OBL.get(int(act), "?").lower()
+        disarms, after = _px4_disarm_after_landing(ctx)
+        verdict = Verdict.INFO if disarms and int(act) in (4, 5) else Verdict.WARN
+        if phase in ("ground", "rolling"):
+            if not ctx.rolling:
+                if phase == "rolling":
+                    return None
+                text = f"{action} (it is down) {loss:g} s after the last set-point, {after}"
+                return verdict, text
+            kill = "; a kill -9 leaves 7 set (see README)" if phase == "rolling" else ""
+            text = f"disarms {loss:g} s after the last set-point (rollo's COM_OBL_RC_ACT 7){kill}"
+            return Verdict.INFO, text
+        if phase == "flying":
+            return verdict, f"{action} {loss:g} s after the last set-point, then {after}"
+        return verdict, f"LAND goes on with your values (restored at the landing), {after}"
+
+    return check
+
+
+def _ap_if_rollo_dies(phase: str) -> Callable[[CheckContext], Finding]:
+    """What ArduCopter does in ``phase`` when rollo stops (``mode_guided.cpp``: GUID_TIMEOUT
+    levels and holds the altitude, not the position; ``events.cpp``: FS_GCS_ENABLE after
+    FS_GCS_TIMEOUT, only if the GCS sysid is rollo's, disarms at once when landed
+    (``should_disarm_on_failsafe``) and lands otherwise; LAND disarms on touchdown)."""
+
+    def check(ctx: CheckContext) -> Finding:
+        timeout = ctx.num("GUID_TIMEOUT")
+        if timeout is None or (phase == "rolling" and not ctx.rolling):
+            return None
+        gcs = ctx.num("MAV_GCS_SYSID")
+        gcs = ctx.num("SYSID_MYGCS") if gcs is None else gcs
+        fs = ctx.num("FS_GCS_ENABLE")
+        seen = gcs is not None and int(gcs) == ctx.source_system and bool(fs)
+        fs_timeout = ctx.num("FS_GCS_TIMEOUT")
+        wait = "FS_GCS_TIMEOUT" if fs_timeout is None else f"{fs_timeout:g} s"
+        if not seen:
+            return Verdict.WARN, "no GCS failsafe: it stays armed (in the air: drifts) until landed"
+        if phase == "ground":
+            return Verdict.INFO, f"the GCS failsafe disarms it {wait} after rollo's last heartbeat"
+        if phase == "landing":
+            return Verdict.INFO, "LAND goes on and disarms on touchdown"
+        drift = " (drifts)" if phase == "flying" else ""
+        return (
+            Verdict.INFO,
+            f"levels, holds altitude{drift} {timeout:g} s after the last set-point; then "
+            f"lands {wait} after the last heartbeat (GCS failsafe)",
+        )
+
+    return check
 
 
 _PX4, _AP = Autopilot.PX4, Autopilot.ARDUPILOT
@@ -427,25 +472,23 @@ PARAM_ADVICE: tuple[ParamAdvice, ...] = (
     ParamAdvice(
         _PX4,
         "COM_DISARM_LAND",
-        "<= 0 (disabled; -1 on newer PX4), when rolling",
-        "rolling at low thrust is ground contact to the land detector (throttle below "
-        "MPC_THR_MIN + 0.3–0.6·(MPC_THR_HOVER − MPC_THR_MIN)); once 'landed' PX4 auto-disarms "
-        "after this many seconds and the rolling vehicle stops",
+        "> 0 (2 s); rollo sets -1 itself while rolling and restores yours",
+        "rolling at low thrust is ground contact to the land detector, so rollo disables the "
+        "auto-disarm while it rolls; in the air and after any exit yours makes PX4 disarm "
+        "after the landing that follows rollo's death",
         Refuses.NEVER,
-        "PX4 src/modules/land_detector/MulticopterLandDetector.cpp",
-        _disabled_when_rolling(
-            "COM_DISARM_LAND", "set <= 0 (-1) so that rolling at low thrust is not auto-disarmed"
-        ),
+        "PX4 src/modules/commander/Commander.cpp handleAutoDisarm",
+        _value("COM_DISARM_LAND", _com_disarm_land),
     ),
     ParamAdvice(
         _PX4,
         "COM_DISARM_PRFLT",
-        "<= 0 (disabled), when rolling",
+        "any; rollo sets -1 itself while rolling and restores yours",
         "PX4 disarms if no take-off follows arming within this time; a rolling start never "
         "'takes off'",
         Refuses.NEVER,
         _COMMANDER,
-        _disabled_when_rolling("COM_DISARM_PRFLT", "set <= 0: a rolling start never takes off"),
+        _value("COM_DISARM_PRFLT", _com_disarm_prflt),
     ),
     ParamAdvice(
         _PX4,
@@ -456,16 +499,19 @@ PARAM_ADVICE: tuple[ParamAdvice, ...] = (
         "PX4 src/modules/ekf2/module.yaml",
         _ekf2_ev_ctrl,
     ),
-    ParamAdvice(
-        _PX4,
-        "if rollo dies",
-        "a landing, and a disarm after it",
-        "what the autopilot does when rollo's set-points stop, with these parameters "
-        "(information; the failsafe checks above refuse)",
-        Refuses.NEVER,
-        _COMMANDER,
-        _px4_if_rollo_dies,
-        reads=("COM_OBL_RC_ACT", "COM_OF_LOSS_T", "COM_DISARM_LAND"),
+    *(
+        ParamAdvice(
+            _PX4,
+            f"if rollo dies: {phase}",
+            "a disarm" if phase in ("ground", "rolling") else "a landing, and a disarm after it",
+            f"what PX4 does when rollo's set-points stop ({phase}), with these parameters "
+            "and rollo's per-phase values (information; the failsafe checks above refuse)",
+            Refuses.NEVER,
+            "PX4 commander/failsafe/failsafe.cpp, commander/Commander.cpp handleAutoDisarm",
+            _px4_if_rollo_dies(phase),
+            reads=("COM_OBL_RC_ACT", "COM_OF_LOSS_T", "COM_DISARM_LAND", "COM_DISARM_PRFLT"),
+        )
+        for phase in DEATH_PHASES
     ),
     ParamAdvice(
         _AP,
@@ -548,16 +594,25 @@ PARAM_ADVICE: tuple[ParamAdvice, ...] = (
         _ek3_src1_posxy,
         reads=("EK3_SRC1_POSXY", "EK3_SRC1_YAW"),
     ),
-    ParamAdvice(
-        _AP,
-        "if rollo dies",
-        "a landing by the GCS failsafe",
-        "what the autopilot does when rollo stops, with these parameters (information; the "
-        "failsafe checks above refuse)",
-        Refuses.NEVER,
-        "ArduCopter mode_guided.cpp, events.cpp",
-        _ap_if_rollo_dies,
-        reads=("GUID_TIMEOUT", "FS_GCS_ENABLE", "FS_GCS_TIMEOUT", "MAV_GCS_SYSID", "SYSID_MYGCS"),
+    *(
+        ParamAdvice(
+            _AP,
+            f"if rollo dies: {phase}",
+            "a disarm" if phase == "ground" else "a landing by the GCS failsafe",
+            f"what ArduCopter does when rollo stops ({phase}), with these parameters "
+            "(information; the failsafe checks above refuse)",
+            Refuses.NEVER,
+            "ArduCopter mode_guided.cpp, events.cpp",
+            _ap_if_rollo_dies(phase),
+            reads=(
+                "GUID_TIMEOUT",
+                "FS_GCS_ENABLE",
+                "FS_GCS_TIMEOUT",
+                "MAV_GCS_SYSID",
+                "SYSID_MYGCS",
+            ),
+        )
+        for phase in DEATH_PHASES
     ),
 )
 
@@ -634,6 +689,20 @@ def gather_inputs(link: Link) -> PreflightInputs:
         source_system=link.own_system,
         streams=seen,
     )
+
+
+#: The autopilot's hover throttle is used only inside this range (outside it is no measurement).
+HOVER_RANGE = (0.1, 0.9)
+
+
+def autopilot_hover(params: Mapping[str, float | int | None], autopilot: Autopilot) -> float | None:
+    """The hover throttle the autopilot measured (PX4 MPC_THR_HOVER, ArduPilot MOT_THST_HOVER,
+    which it learns with MOT_HOVER_LEARN), or None when unread or outside :data:`HOVER_RANGE`."""
+    name = "MPC_THR_HOVER" if autopilot is Autopilot.PX4 else "MOT_THST_HOVER"
+    value = _num(params, name)
+    if value is None or not HOVER_RANGE[0] <= value <= HOVER_RANGE[1]:
+        return None
+    return value
 
 
 def rolling_throttle(profile: Profile) -> float:

@@ -25,9 +25,12 @@ from rollocli.errors import LinkError
 from rollocli.geometry.frames import quat_from_euler_xyzw, yaw_from_quat_xyzw
 from rollocli.link.errors import CommandRefusedError, PreflightRefusedError
 from rollocli.link.protocol import Autopilot, FlightMode
+from rollocli.link.safety import ParamGuard, Stance
+from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
 from rollocli.link.telemetry import ForwardedReadings
-from rollocli.vehicle import AttitudeTarget
+from rollocli.mavlink.vocabulary import LandedState
+from rollocli.vehicle import AttitudeTarget, ControlProfile
 
 if TYPE_CHECKING:
     from rollocli.link.link import Link
@@ -50,6 +53,10 @@ class FlightSession(ForwardedReadings):
         supervisor: the failsafe state machine.
         recorder: phase changes and failsafes go to ``/rollo/events`` (optional).
         sleep: how to wait (tests pass a fake).
+        guard: PX4's auto-disarm and offboard-loss parameters per phase (:mod:`rollocli.link.
+            safety`); None changes none (ArduPilot, fly-only missions, dry runs).
+        notify: told every supervisor phase change and failsafe, as one line (the CLI prints
+            it; the core does not).
     """
 
     def __init__(
@@ -58,8 +65,15 @@ class FlightSession(ForwardedReadings):
         supervisor: Supervisor,
         recorder: Recorder | None = None,
         sleep: Callable[[float], None] = time.sleep,
+        guard: ParamGuard | None = None,
+        notify: Callable[[str], None] = lambda _text: None,
     ) -> None:
         self.link = link
+        self.guard = guard
+        self._notify = notify
+        self._told = 0
+        self._held_takeoff = False
+        self._last_rolling: AttitudeTarget | None = None
         self.supervisor = supervisor
         self.recorder = recorder
         self.last_decision: Decision | None = None
@@ -157,12 +171,67 @@ class FlightSession(ForwardedReadings):
         with self._lock:
             link = self.link
             t_s = link.time_s()
-            decision = self.supervisor.step(
-                t_s, link.status(), link.estimate(), link.battery(), wanted
-            )
+            status = link.status()
+            wanted = self._gate(t_s, status, wanted)
+            decision = self.supervisor.step(t_s, status, link.estimate(), link.battery(), wanted)
+            if self.guard is not None and decision.phase not in (
+                Phase.IDLE,
+                Phase.ACTIVE,
+                Phase.LEVELING,
+            ):
+                self.guard.want(Stance.USER)  # landing, holding, left, pilot: the user's values
             self._execute(t_s, decision)
             self.last_decision = decision
+            self._tell()
             return decision
+
+    def _gate(
+        self, t_s: float, status: LinkStatus, wanted: AttitudeTarget | None
+    ) -> AttitudeTarget | None:
+        """Bring PX4's parameters to the target's stance; hold a take-off on the ground until
+        COM_OBL_RC_ACT is the user's again (7, Disarm, is a fall in the air; see
+        :mod:`rollocli.link.safety`)."""
+        guard = self.guard
+        if guard is None or wanted is None or self.supervisor.phase is not Phase.ACTIVE:
+            return wanted
+        if wanted.profile is ControlProfile.ROLLING:
+            self._last_rolling = wanted
+            self._held_takeoff = False
+            guard.want(Stance.GROUND)
+            return wanted
+        if not guard.want(Stance.TAKEOFF):
+            if not self._held_takeoff:
+                self._held_takeoff = True
+                act = guard.user["COM_OBL_RC_ACT"]
+                self._event("supervisor", f"take-off held until COM_OBL_RC_ACT is {act:g}", t_s)
+            return self._ground_hold(wanted)
+        if self._held_takeoff:
+            self._held_takeoff = False
+            self._event("supervisor", "take-off released: COM_OBL_RC_ACT confirmed", t_s)
+        if status.landed_state is LandedState.IN_AIR:
+            guard.want(Stance.AIR)
+        return wanted
+
+    def _ground_hold(self, wanted: AttitudeTarget) -> AttitudeTarget:
+        """Level, the wanted heading, the last rolling throttle (or none): stays on the wheels."""
+        yaw = yaw_from_quat_xyzw(wanted.q_wb_xyzw)
+        q = quat_from_euler_xyzw(0.0, 0.0, yaw)
+        last = self._last_rolling
+        return AttitudeTarget(
+            t_s=wanted.t_s,
+            q_wb_xyzw=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+            throttle=0.0 if last is None else min(last.throttle, wanted.throttle),
+            profile=ControlProfile.ROLLING,
+        )
+
+    def _tell(self) -> None:
+        history = self.supervisor.history
+        if self.supervisor.phase is Phase.IDLE or history[:1] == [] or history[0][2] != "engaged":
+            self._told = len(history)  # never engaged (refused, declined): nothing to tell
+            return
+        for t_s, phase, text in history[self._told :]:
+            self._notify(f"{t_s:9.2f} s  {phase.value}: {text}")
+        self._told = len(history)
 
     def _execute(self, t_s: float, d: Decision) -> None:
         link = self.link
@@ -187,6 +256,10 @@ class FlightSession(ForwardedReadings):
         """The log's time (the runner's time base) of an autopilot time (default: now)."""
         t = self.link.time_s() if autopilot_t_s is None else autopilot_t_s
         return t + self._log_offset_s
+
+    def log_event(self, kind: str, text: str) -> None:
+        """Record one event on ``/rollo/events`` at the log's time now (if recording)."""
+        self._event(kind, text)
 
     def _event(self, kind: str, text: str, t_s: float | None = None) -> None:
         if self.recorder is not None and not self.recorder.closed:
@@ -218,8 +291,13 @@ class FlightSession(ForwardedReadings):
         self.supervisor.finish()
 
     def interrupt(self) -> None:
-        """Ctrl-C/SIGTERM: the first lands, the second force-disarms."""
+        """Ctrl-C/SIGTERM: the first lands; the second force-disarms on the ground, leaves in
+        the air (see :class:`~rollocli.link.supervisor.Supervisor`)."""
         self.supervisor.interrupt()
+
+    def kill(self) -> None:
+        """Ctrl-\\ (SIGQUIT): force-disarm, in the air too."""
+        self.supervisor.kill()
 
     def run_until_done(self, timeout_s: float = 120.0, rate_hz: float = _STREAM_HZ) -> Phase:
         """Cycle without set-points until the flight is over (landed and disarmed) or timeout."""
@@ -233,16 +311,20 @@ class FlightSession(ForwardedReadings):
 
     @contextlib.contextmanager
     def signals(self) -> Iterator[None]:
-        """Within: SIGINT/SIGTERM call :meth:`interrupt` instead of raising (main thread only)."""
+        """Within: SIGINT/SIGTERM call :meth:`interrupt` and SIGQUIT (Ctrl-\\) :meth:`kill`
+        instead of raising (main thread only)."""
         if threading.current_thread() is not threading.main_thread():
             yield
             return
 
         def handler(signum: int, frame: FrameType | None) -> None:
-            self.interrupt()
+            if signum == signal.SIGQUIT:
+                self.kill()
+            else:
+                self.interrupt()
 
         previous: dict[signal.Signals, Any] = {}
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT):
             previous[sig] = signal.signal(sig, handler)
         try:
             yield

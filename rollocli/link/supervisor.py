@@ -16,14 +16,20 @@ dead link does nothing); the pre-flight check refuses to arm unless it lands or 
                         │  ├─telemetry silent > 1 s───────▶ LINK_LOST ──link back──▶ LANDING
                         │  └─mode changed by the pilot────▶ PILOT (hands off, for good)
                         LANDING/DISARMING ──Ctrl-C──▶ LEFT (rollo stops; LAND goes on)
-                        any ──second Ctrl-C, on the ground or ≥ kill_confirm_s later──▶ KILLED
+                        any ──second Ctrl-C on the ground, or Ctrl-\\ (SIGQUIT) anywhere──▶ KILLED
 
 Leveling: after rolling, the last attitude target leans (the rolling law pitches the body up to
 −25°); ArduCopter's LAND keeps that lean and its land detector refuses "landed" above 15° of
 requested lean (``ArduCopter/land_detector.cpp``), so rollo first sends a level attitude at the
-rolling throttle for ``level_s``. A kill (force disarm stops the motors: a fall in the air) needs
-the vehicle on the ground, or a second Ctrl-C at least ``kill_confirm_s`` after the first: a
-double tap 0.16 s apart is not a deliberate kill.
+rolling throttle for ``level_s``.
+
+Kill: a force disarm stops the motors, which in the air is a fall. A second Ctrl-C kills only on
+the ground (the autopilot reports ON_GROUND, the vehicle is disarmed, or the last set-point was a
+rolling one: the wheels are down). In the air it is never a kill, however long after the first:
+an operator pressing Ctrl-C again because the landing seems slow is not asking to drop the
+vehicle (two Ctrl-C 0.16 s apart dropped one from 0.6 m; a 1 s gap is no better evidence). It
+makes rollo leave instead (LEFT: the autopilot's LAND goes on, rollo's parameters restored). The
+deliberate kill in the air is another key: Ctrl-\\ (SIGQUIT), :meth:`Supervisor.kill`.
 """
 
 from __future__ import annotations
@@ -67,7 +73,7 @@ class Failsafe(enum.Enum):
 
     MISSION_END = "mission end"
     INTERRUPT = "interrupted (Ctrl-C/SIGTERM)"
-    KILL = "killed (second Ctrl-C)"
+    KILL = "killed (second Ctrl-C on the ground, or Ctrl-\\)"
     TELEMETRY_LOST = "telemetry lost"
     PILOT_TAKEOVER = "pilot took over"
     GEOFENCE = "geofence breach"
@@ -104,7 +110,6 @@ class SupervisorConfig:
         hover_throttle: throttle of the level hover used when a hold has no position.
         command_retry_s: how often an unconfirmed LAND/disarm command is repeated.
         level_s: how long a level attitude is held after rolling before LAND.
-        kill_confirm_s: in the air, a second Ctrl-C kills only this long after the first.
         dry_run: shadow mode: the autopilot's mode and arming are not rollo's, so they are not
             watched.
     """
@@ -120,7 +125,6 @@ class SupervisorConfig:
     command_retry_s: float = 1.0
     dry_run: bool = False
     level_s: float = 0.5
-    kill_confirm_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -174,7 +178,6 @@ class _State:
     battery_low: _Since = field(default_factory=_Since)
     localization_lost: _Since = field(default_factory=_Since)
     interrupts: int = 0
-    first_interrupt_s: float | None = None
     last_rolling: AttitudeTarget | None = None
     level: AttitudeTarget | None = None
     land_reason: Failsafe | None = None
@@ -192,6 +195,7 @@ class Supervisor:
         self.config = config or SupervisorConfig()
         self._s = _State()
         self._pending: Failsafe | None = None
+        self._kill_now = False  # Ctrl-\\: the deliberate kill, whatever the phase
 
     @property
     def phase(self) -> Phase:
@@ -231,10 +235,13 @@ class Supervisor:
 
     def interrupt(self) -> None:
         """Ctrl-C/SIGTERM: the first lands (or, while landing, stops rollo's wait); a second one
-        kills (force disarm) on the ground, or in the air when it is deliberate (see the
-        module)."""
+        kills (force disarm) on the ground only; in the air rollo leaves (see the module)."""
         self._s.interrupts += 1
         self._pending = Failsafe.KILL if self._s.interrupts >= 2 else Failsafe.INTERRUPT
+
+    def kill(self) -> None:
+        """Ctrl-\\ (SIGQUIT): force-disarm now, in the air too (the deliberate kill)."""
+        self._kill_now = True
 
     # ------------------------------------------------------------------ the cycle
 
@@ -257,19 +264,24 @@ class Supervisor:
         """
         s = self._s
         pending, self._pending = self._pending, None
-        if pending is Failsafe.INTERRUPT and s.first_interrupt_s is None:
-            s.first_interrupt_s = t_s
+        kill_now, self._kill_now = self._kill_now, False
+        if kill_now or (pending is Failsafe.KILL and self._on_ground(status)):
+            if s.phase is not Phase.KILLED:
+                self._go(t_s, Phase.KILLED, Failsafe.KILL.value, Failsafe.KILL)
+            return Decision(
+                Phase.KILLED, Action.FORCE_DISARM, failsafe=Failsafe.KILL, text=Failsafe.KILL.value
+            )
         if pending is Failsafe.KILL:
-            on_ground = status.landed_state is LandedState.ON_GROUND or not status.armed
-            first = s.first_interrupt_s if s.first_interrupt_s is not None else t_s
-            if on_ground or t_s - first >= self.config.kill_confirm_s:
-                self._go(t_s, Phase.KILLED, pending.value, pending)
-                return Decision(
-                    Phase.KILLED, Action.FORCE_DISARM, failsafe=pending, text=pending.value
-                )
-            s.interrupts = 1  # too soon and in the air: not a kill; the next Ctrl-C may be
-            s.history.append((t_s, s.phase, "second Ctrl-C too soon in the air: not killing"))
-            pending = None
+            # In the air a second Ctrl-C is no kill: rollo leaves, the autopilot lands.
+            s.history.append(
+                (t_s, s.phase, "second Ctrl-C in the air: not killing (Ctrl-\\ kills); leaving")
+            )
+            pending = Failsafe.INTERRUPT
+            if s.phase in (Phase.ACTIVE, Phase.HOLDING, Phase.LEVELING):
+                self._land_now(t_s, Failsafe.INTERRUPT)
+            if s.phase in (Phase.LANDING, Phase.DISARMING):
+                self._go(t_s, Phase.LEFT, "left in the air: the autopilot's LAND goes on")
+                return Decision(Phase.LEFT, Action.SET_LAND_MODE, text="left landing")
         if s.phase in (Phase.DONE, Phase.KILLED, Phase.LEFT):
             return Decision(s.phase, Action.NONE)
         if pending is Failsafe.INTERRUPT and s.phase in (Phase.LANDING, Phase.DISARMING):
@@ -320,6 +332,12 @@ class Supervisor:
         return Decision(s.phase, Action.NONE)
 
     # ------------------------------------------------------------------ phases
+
+    def _on_ground(self, status: LinkStatus) -> bool:
+        """Whether a force disarm is safe: on the ground, disarmed, or the wheels down (the last
+        set-point rolled: the autopilot may think a rolling vehicle flies)."""
+        rolled = self._s.last_rolling is not None
+        return status.landed_state is LandedState.ON_GROUND or not status.armed or rolled
 
     def _active(
         self,

@@ -83,6 +83,8 @@ class FakeConfig:
     obstacle_ring: bool = False
     signing_key: bytes | None = None
     params: dict[str, tuple[float, int]] = field(default_factory=dict)
+    ignore_param_sets: tuple[str, ...] = ()  # PARAM_SETs of these are dropped (no echo)
+    air_when_engaged: bool = True  # armed in OFFBOARD/GUIDED reports IN_AIR (else: as set)
     lifetime_s: float = 60.0
 
 
@@ -168,6 +170,17 @@ class FakeAutopilot:
         with self.lock:
             return [r for r in self.received if r.msg.get_type() == kind]
 
+    def param_sets(self) -> list[tuple[float, str, float]]:
+        """Every PARAM_SET received: (time, name, value as sent on the wire, decoded)."""
+        out = []
+        for r in self.of_type("PARAM_SET"):
+            name = r.msg.param_id if isinstance(r.msg.param_id, str) else r.msg.param_id.decode()
+            value = r.msg.param_value
+            if self.cfg.autopilot == "px4" and r.msg.param_type == mav2.MAV_PARAM_TYPE_INT32:
+                value = struct.unpack("<i", struct.pack("<f", value))[0]
+            out.append((r.t_s, name, float(value)))
+        return out
+
     def command_ids(self) -> list[int]:
         with self.lock:
             return [r.msg.command for r in self.commands]
@@ -199,7 +212,7 @@ class FakeAutopilot:
     def _advance(self, now: float) -> None:
         rollo_mode = PX4_OFFBOARD if self.cfg.autopilot == "px4" else APM_GUIDED
         with self.lock:
-            if self.armed and self.custom_mode == rollo_mode:
+            if self.armed and self.custom_mode == rollo_mode and self.cfg.air_when_engaged:
                 self.landed_state = mav2.MAV_LANDED_STATE_IN_AIR
             if self.land_started_s is not None and now - self.land_started_s > self.cfg.land_time_s:
                 self.landed_state = mav2.MAV_LANDED_STATE_ON_GROUND
@@ -238,6 +251,8 @@ class FakeAutopilot:
                 self._param_value(name)
         elif kind == "PARAM_SET":
             name = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+            if name in self.cfg.ignore_param_sets:
+                return
             _, ptype = self.params.get(name, (0.0, msg.param_type))
             value = msg.param_value
             if px4 and ptype == mav2.MAV_PARAM_TYPE_INT32:

@@ -7,7 +7,11 @@ the same rolling energy (the same pipeline, controller and plant, with MAVLink i
 from __future__ import annotations
 
 import json
+import os
 import socket
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +36,7 @@ goals: [{x_m: 1.6, y_m: 0.0}]
 """
 
 PARAMS = {
-    "px4": ["COM_OBL_RC_ACT=4", "COM_DISARM_LAND=-1", "COM_DISARM_PRFLT=-1"],
+    "px4": ["COM_OBL_RC_ACT=4"],  # rollo sets COM_DISARM_LAND/PRFLT -1 itself while rolling
     "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5", "MAV_GCS_SYSID=245"],
 }
 
@@ -120,3 +124,54 @@ def test_fly_rolls_the_mission_like_sim(
     rolling = flown["per_mode"]["rolling"]  # type: ignore[index]
     assert float(rolling["energy_j"]) > rolled_j  # the landing is in the log's energy
     assert flown["per_mode"]["flying"]["time_s"] in (0.0, None)  # type: ignore[index]
+
+
+def test_kill_9_while_rolling_leaves_px4_disarmed(tmp_path: Path) -> None:
+    """Issue 15 item 6: with the old advice (COM_DISARM_LAND/PRFLT -1) a rollo killed while
+    rolling left PX4 landed and armed for ever; rollo's COM_OBL_RC_ACT 7 while on the ground
+    makes PX4 disarm COM_OF_LOSS_T (1 s) after the last set-point. A kill -9 restores nothing:
+    the 7 stays (the report and the README say so, and the next pre-flight refuses it)."""
+    port = _free_udp_port()
+    mission_path = tmp_path / "long_roll.yaml"
+    mission_path.write_text(MISSION.replace("x_m: 1.6", "x_m: 3.5"))  # time to be killed in
+    mission = load_mission(mission_path)
+    profile = load_profile()
+    x, y, z = mission.start_p_world_m
+    plant = Plant(profile, mission.boxes(), start_p_world_m=(x, y, z + profile.wheels.radius_m))
+    server = MavlinkPlant(plant, url=f"udpout:127.0.0.1:{port}", autopilot="px4")
+    args = [sys.executable, "-m", "rollocli", "fly", str(mission_path), "--yes", "--autopilot"]
+    args += ["px4", "--connect", f"udpin:127.0.0.1:{port}", "--out", str(tmp_path / "k.mcap")]
+    for p in ("COM_OBL_RC_ACT=4", "COM_DISARM_LAND=-1", "COM_DISARM_PRFLT=-1"):
+        args += ["--param", p]
+    root = str(Path(__file__).resolve().parents[2])
+    env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    with plant, server:
+        server.start()
+        proc = subprocess.Popen(
+            args,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        try:
+            end = time.monotonic() + 60.0
+            status = server.status()
+            while time.monotonic() < end and not (status.armed and status.p_world_m[0] > x + 0.3):
+                time.sleep(0.02)
+                status = server.status()
+            assert status.armed, f"rollo never rolled the sitl: {status.line()}"
+            rolled_to = status.p_world_m
+            proc.kill()  # SIGKILL: no handler, no finally, no restore
+            proc.wait(timeout=10)
+            killed = time.monotonic()
+            while time.monotonic() < killed + 8.0 and server.status().armed:
+                time.sleep(0.02)
+            disarmed_after_s = time.monotonic() - killed
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        obl = server.stack.params["COM_OBL_RC_ACT"]
+    assert rolled_to[0] > x + 0.05  # it was rolling when killed
+    assert disarmed_after_s < 1.0 + 1.5  # COM_OF_LOSS_T, plus the wall-clock margin under load
+    assert obl == 7

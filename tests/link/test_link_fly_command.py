@@ -175,7 +175,8 @@ def test_params_are_set_before_the_pre_flight(fake_factory: Factory, tmp_path: P
     code, out, _ = run(*out_args, "--yes", "--param", "com_obl_rc_act=5")
     assert code == 4, out  # flown to the short mission's time limit
     assert fake.params["COM_OBL_RC_ACT"] == (5, mav2.MAV_PARAM_TYPE_INT32)
-    assert "OK    COM_OBL_RC_ACT    5 (Hold)" in out
+    line = next(x for x in out.splitlines() if "COM_OBL_RC_ACT" in x and "Hold" in x)
+    assert line.split()[:3] == ["OK", "COM_OBL_RC_ACT", "5"]
 
 
 @pytest.mark.slow  # a whole flight in real time
@@ -233,7 +234,64 @@ def test_mobility_and_obstacles_as_in_sim(fake_factory: Factory, tmp_path: Path)
     doc = json.loads(out)
     names = {c["name"] for c in doc["preflight"]["checks"]}
     # Fly-only: the checks that matter only while rolling are not made.
-    assert "COM_DISARM_LAND" not in names, err
+    assert "if rollo dies: rolling" not in names, err
     assert "land detector" not in names
     _, out, _ = run(*args)
-    assert "COM_DISARM_LAND" in {c["name"] for c in json.loads(out)["preflight"]["checks"]}
+    assert "land detector" in {c["name"] for c in json.loads(out)["preflight"]["checks"]}
+
+
+#: The user's PX4 values for the air (what the README advises): rollo must give them back.
+USER_PX4 = {
+    "COM_DISARM_LAND": (2.0, mav2.MAV_PARAM_TYPE_REAL32),
+    "COM_DISARM_PRFLT": (10.0, mav2.MAV_PARAM_TYPE_REAL32),
+}
+ROLLOS_GROUND = {"COM_OBL_RC_ACT": 7.0, "COM_DISARM_LAND": -1.0, "COM_DISARM_PRFLT": -1.0}
+
+
+def _arm_time(fake: FakeAutopilot) -> float:
+    return next(r.t_s for r in fake.commands if r.msg.command == 400 and r.msg.param1 == 1.0)
+
+
+def _users_values_back(fake: FakeAutopilot) -> bool:
+    got = {n: fake.params[n][0] for n in ("COM_OBL_RC_ACT", "COM_DISARM_LAND", "COM_DISARM_PRFLT")}
+    return got == {"COM_OBL_RC_ACT": 4, "COM_DISARM_LAND": 2.0, "COM_DISARM_PRFLT": 10.0}
+
+
+def test_px4_auto_disarm_is_rollos_only_on_the_ground_and_yours_again_after(
+    fake_factory: Factory, tmp_path: Path
+) -> None:
+    # Issue 15 item 6: a rollo that dies while rolling must leave a disarmed vehicle (PX4 then
+    # runs COM_OBL_RC_ACT 7, Disarm), and the user's values must come back at the landing.
+    fake = fake_factory(position_ned_m=START_NED, params=USER_PX4)
+    log = tmp_path / "g.mcap"
+    code, out, _ = run("--connect", fake.url, "--yes", "--out", str(log))
+    assert code == 4, out  # the short mission's time-out
+    sets = fake.param_sets()
+    before_arming = {name: value for t, name, value in sets if t < _arm_time(fake)}
+    assert before_arming == ROLLOS_GROUND
+    assert _users_values_back(fake)
+    events = [m["text"] for m in read_run(log).messages(TOPIC_EVENTS)]
+    assert any(
+        "parameters COM_OBL_RC_ACT" in e and e.split(" [")[0].endswith("restored") for e in events
+    )
+    # The restore came when the supervisor began the landing (it lands the fake at once).
+    land_t = next(r.t_s for r in fake.commands if r.msg.command == 176 and r.msg.param2 == 4.0)
+    restored_t = min(t for t, n, v in sets if n == "COM_OBL_RC_ACT" and v == 4.0)
+    assert land_t - 0.1 <= restored_t < land_t + 0.5
+
+
+def test_px4_values_come_back_when_arming_is_refused(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(
+        position_ned_m=START_NED, params=USER_PX4, refuse_arm=mav2.MAV_RESULT_DENIED
+    )
+    code, _, err = run("--connect", fake.url, "--yes", "--out", str(tmp_path / "r.mcap"))
+    assert code == 1
+    assert "arming refused" in err
+    assert {n: v for _, n, v in fake.param_sets()[:3]} == ROLLOS_GROUND
+    assert _users_values_back(fake)
+
+
+def test_fly_only_changes_no_parameter(fake_factory: Factory, tmp_path: Path) -> None:
+    fake = fake_factory(position_ned_m=START_NED, params=USER_PX4)
+    run("--connect", fake.url, "--yes", "--mobility", "fly-only", "--out", str(tmp_path / "f.mcap"))
+    assert fake.param_sets() == []

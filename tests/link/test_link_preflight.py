@@ -104,12 +104,17 @@ def test_a_mis_set_failsafe_refuses_arming(autopilot: Autopilot, name: str, valu
 
 
 def test_land_detector_settings_warn_but_do_not_refuse() -> None:
+    # Issue 15 item 6: rollo now sets COM_DISARM_LAND/PRFLT -1 itself while rolling, so the
+    # user's values are the ones for the air: COM_DISARM_LAND > 0 is right, <= 0 warns.
     params = {**GOOD_PX4, "COM_DISARM_LAND": 2.0, "COM_DISARM_PRFLT": 10.0, "MPC_THR_HOVER": 0.5}
     report = run_preflight(inputs(params=params), PROFILE)
     assert report.ok
-    assert by_name(report, "COM_DISARM_LAND") is Severity.WARN
-    assert by_name(report, "COM_DISARM_PRFLT") is Severity.WARN
+    assert by_name(report, "COM_DISARM_LAND") is Severity.OK
+    assert by_name(report, "COM_DISARM_PRFLT") is Severity.OK
     assert by_name(report, "MPC_THR_HOVER") is Severity.WARN
+    off = run_preflight(inputs(params={**params, "COM_DISARM_LAND": -1.0}), PROFILE)
+    assert off.ok
+    assert by_name(off, "COM_DISARM_LAND") is Severity.WARN
     # The rollocopter's adaptive rolling thrust (4 N floor of 62.5 N; the paper's fixed 12.6 N
     # would be 0.2016) rolls below PX4's low-throttle band 0.08 + 0.3·(0.5 − 0.08) = 0.206, so
     # the land detector may call it landed (info).
@@ -223,16 +228,42 @@ def test_only_entries_whose_table_row_says_so_refuse_arming(
             assert failed_once, advice.name  # a row saying "yes" has a value that refuses
 
 
-def test_the_report_says_what_happens_if_rollo_dies() -> None:
-    # Issue 15 item 6: with COM_DISARM_LAND=-1 PX4 lands and then idles armed for ever.
-    px4 = run_preflight(inputs(Autopilot.PX4), PROFILE)
-    line = next(c for c in px4.checks if c.name == "if rollo dies")
-    assert line.severity is Severity.WARN
-    assert "land 0.5 s after the last set-point" in line.detail
-    assert "stays armed" in line.detail
+def test_the_report_says_what_happens_if_rollo_dies_in_each_phase() -> None:
+    # Issue 15 item 6: with COM_DISARM_LAND=-1 PX4 lands and then idles armed for ever; the
+    # report now says, per phase, what the autopilot does with rollo's per-phase values.
+    good = {**GOOD_PX4, "COM_DISARM_LAND": 2.0}
+    px4 = run_preflight(inputs(Autopilot.PX4, params=good), PROFILE)
+    lines = {c.name: c for c in px4.checks if c.name.startswith("if rollo dies")}
+    assert list(lines) == [
+        f"if rollo dies: {p}" for p in ("ground", "rolling", "flying", "landing")
+    ]
+    assert "disarms 0.5 s after the last set-point" in lines["if rollo dies: rolling"].detail
+    assert "kill -9" in lines["if rollo dies: rolling"].detail
+    flying = lines["if rollo dies: flying"]
+    assert flying.severity is Severity.INFO
+    assert flying.detail == "land 0.5 s after the last set-point, then disarms 2 s after touchdown"
+    armed = run_preflight(inputs(Autopilot.PX4), PROFILE)  # COM_DISARM_LAND -1
+    flying = next(c for c in armed.checks if c.name == "if rollo dies: flying")
+    assert flying.severity is Severity.WARN
+    assert "stays armed" in flying.detail
+    fly_only = run_preflight(inputs(Autopilot.PX4, params=good), PROFILE, rolling=False)
+    names = [c.name for c in fly_only.checks if c.name.startswith("if rollo dies")]
+    assert "if rollo dies: rolling" not in names
+    ground = next(c for c in fly_only.checks if c.name == "if rollo dies: ground")
+    assert ground.detail.startswith("land (it is down) 0.5 s")
     ap = run_preflight(
         inputs(Autopilot.ARDUPILOT, params={**GOOD_APM, "FS_GCS_TIMEOUT": 5.0}), PROFILE
     )
-    line = next(c for c in ap.checks if c.name == "if rollo dies")
-    assert line.severity is Severity.INFO
-    assert "GCS failsafe lands it 5 s after" in line.detail
+    lines = {c.name: c for c in ap.checks if c.name.startswith("if rollo dies")}
+    assert len(lines) == 4
+    assert all(c.severity is Severity.INFO for c in lines.values())
+    assert "lands 5 s after the last heartbeat" in lines["if rollo dies: flying"].detail
+    assert "disarms it 5 s after" in lines["if rollo dies: ground"].detail
+
+
+def test_a_leftover_disarm_offboard_action_refuses_with_the_fix() -> None:
+    # A rollo killed while rolling leaves COM_OBL_RC_ACT 7 (Disarm) on PX4.
+    report = run_preflight(inputs(params={**GOOD_PX4, "COM_OBL_RC_ACT": 7}), PROFILE)
+    assert [c.name for c in report.failed] == ["COM_OBL_RC_ACT"]
+    assert "7 (Disarm)" in report.failed[0].detail
+    assert "--param COM_OBL_RC_ACT=4" in report.failed[0].detail

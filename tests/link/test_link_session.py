@@ -25,6 +25,7 @@ from rollocli.link import (
     run_preflight,
 )
 from rollocli.link.preflight import PreflightReport
+from rollocli.link.safety import ParamGuard
 from rollocli.vehicle import AttitudeTarget, ControlProfile
 from tests.link.fake_autopilot import APM_GUIDED, PX4_LAND, PX4_OFFBOARD, PX4_POSCTL, FakeAutopilot
 
@@ -207,7 +208,7 @@ def test_interrupt_lands_waits_for_ground_then_disarms(
     assert not fake.armed
 
 
-def test_second_interrupt_force_disarms(
+def test_second_interrupt_in_the_air_leaves_and_ctrl_backslash_kills(
     flight: Callable[..., tuple[FakeAutopilot, FlightSession]],
 ) -> None:
     fake, session = flight("px4", land_time_s=30.0)  # a landing that takes long
@@ -215,7 +216,15 @@ def test_second_interrupt_force_disarms(
         time.sleep(0.1)
         session.interrupt()
         assert wait_for(lambda: fake.custom_mode == PX4_LAND)
+        time.sleep(1.2)  # well after the first: still no kill in the air
         session.interrupt()
+        assert wait_for(lambda: session.finished)
+    assert session.supervisor.phase is Phase.LEFT
+    assert fake.armed
+    fake, session = flight("px4", land_time_s=30.0)
+    with Driver(session):
+        time.sleep(0.1)
+        session.kill()  # Ctrl-\: the deliberate kill
         assert wait_for(lambda: session.finished)
     assert session.supervisor.phase is Phase.KILLED
     kills = [r.msg for r in fake.commands if r.msg.command == 400 and r.msg.param2 == 21196.0]
@@ -333,3 +342,34 @@ def test_one_time_base_and_recording_until_disarm(
     assert states[0] >= t_runner - 0.05  # no record on the autopilot's (2 s later) clock
     assert states[-1] >= log.times_s(TOPIC_EVENTS)[-1] - 0.1  # recorded until disarmed
     assert TOPIC_BATTERY in log.topics
+
+
+def test_a_take_off_waits_on_the_wheels_until_px4_confirms_the_offboard_loss_action(
+    flight: Callable[..., tuple[FakeAutopilot, FlightSession]],
+) -> None:
+    # Issue 15 item 6: COM_OBL_RC_ACT 7 (Disarm) is rollo's on the ground; in the air it would
+    # be a fall, so no flying set-point may pass before PX4 echoes the user's value back.
+    fake, session = flight(
+        "px4",
+        params={"COM_OBL_RC_ACT": (7, mav2.MAV_PARAM_TYPE_INT32)},
+        ignore_param_sets=("COM_OBL_RC_ACT",),
+        air_when_engaged=False,
+    )
+    session.link.params.read(["COM_OBL_RC_ACT", "COM_DISARM_LAND", "COM_DISARM_PRFLT"])
+    user = {"COM_OBL_RC_ACT": 4.0, "COM_DISARM_LAND": 2.0, "COM_DISARM_PRFLT": 10.0}
+    session.guard = ParamGuard(session.link.params, user)
+    with Driver(session):  # TARGET flies: throttle 0.5
+        time.sleep(0.8)
+        held = [r.msg.thrust for r in fake.of_type("SET_ATTITUDE_TARGET")]
+        assert held
+        assert max(held) == 0.0  # held on the wheels, motors idle
+        assert fake.params["COM_DISARM_LAND"][0] == -1.0  # not before the air (see safety.py)
+        fake.cfg.ignore_param_sets = ()  # PX4 answers: the resent PARAM_SET gets its echo
+        assert wait_for(lambda: fake.params["COM_OBL_RC_ACT"][0] == 4)
+        assert wait_for(lambda: fake.of_type("SET_ATTITUDE_TARGET")[-1].msg.thrust == 0.5)
+        assert fake.params["COM_DISARM_LAND"][0] == -1.0  # still on the ground
+        with fake.lock:
+            fake.landed_state = mav2.MAV_LANDED_STATE_IN_AIR
+        assert wait_for(lambda: fake.params["COM_DISARM_LAND"][0] == 2.0)
+    assert session.guard.restore() == []
+    assert fake.params["COM_DISARM_PRFLT"][0] == 10.0

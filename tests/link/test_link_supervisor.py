@@ -138,19 +138,49 @@ def test_interrupt_lands_waits_for_ground_then_disarms() -> None:
     assert sup.finished
 
 
-def test_a_double_tap_in_the_air_is_not_a_kill_a_deliberate_second_ctrl_c_is() -> None:
-    # Issue 15 item 6: two Ctrl-C 0.16 s apart force-disarmed a vehicle at 0.6 m.
+def test_a_second_ctrl_c_in_the_air_never_kills_it_leaves() -> None:
+    # Issue 15 item 6: two Ctrl-C 0.16 s apart force-disarmed a vehicle at 0.6 m; a 1 s gap is
+    # no better evidence of a deliberate kill, so in the air a second Ctrl-C leaves instead.
+    for gap_s in (0.16, 1.2, 5.0):
+        sup = active()
+        sup.interrupt()
+        sup.step(0.0, status(), est(), BAT, FLYING)
+        assert sup.phase is Phase.LANDING
+        sup.interrupt()
+        d = sup.step(gap_s, status(**LAND_MODE), est(), BAT, None)
+        assert d.action is not Action.FORCE_DISARM
+        assert (d.phase, sup.finished) == (Phase.LEFT, True)
+        assert any("not killing" in text for _, _, text in sup.history)
+
+
+def test_two_ctrl_c_before_a_cycle_in_the_air_land_and_leave() -> None:
     sup = active()
-    sup.interrupt()
     sup.step(0.0, status(), est(), BAT, FLYING)
     sup.interrupt()
-    d = sup.step(0.16, status(**LAND_MODE), est(), BAT, None)
-    assert d.action is not Action.FORCE_DISARM
-    assert sup.phase is Phase.LANDING
     sup.interrupt()
-    d = sup.step(1.2, status(**LAND_MODE), est(), BAT, None)  # 1.2 s after the first: deliberate
+    d = sup.step(0.02, status(), est(), BAT, FLYING)
+    assert (d.phase, d.action) == (Phase.LEFT, Action.SET_LAND_MODE)
+
+
+def test_ctrl_backslash_kills_in_the_air_the_deliberate_key() -> None:
+    sup = active()
+    sup.step(0.0, status(), est(), BAT, FLYING)
+    sup.kill()
+    d = sup.step(0.02, status(), est(), BAT, FLYING)
     assert (d.phase, d.action, d.failsafe) == (Phase.KILLED, Action.FORCE_DISARM, Failsafe.KILL)
     assert sup.finished
+
+
+def test_a_second_ctrl_c_while_rolling_kills_the_wheels_are_down() -> None:
+    # PX4 may report a rolling vehicle IN_AIR; rollo's own last set-point says it is down.
+    sup = active()
+    sup.step(0.0, status(), est(), BAT, ROLLING)
+    sup.interrupt()
+    sup.step(0.02, status(), est(), BAT, ROLLING)
+    assert sup.phase is Phase.LEVELING
+    sup.interrupt()
+    d = sup.step(0.04, status(), est(), BAT, None)
+    assert (d.phase, d.action) == (Phase.KILLED, Action.FORCE_DISARM)
 
 
 def test_a_second_ctrl_c_on_the_ground_kills_at_once() -> None:
