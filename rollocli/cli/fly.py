@@ -99,6 +99,16 @@ __all__ = ["fly"]
     show_default=True,
     help="Forward the pose as VISION_POSITION_ESTIMATE or ODOMETRY.",
 )
+@click.option(
+    "--start",
+    type=click.Choice(["here", "as-is"]),
+    default="here",
+    show_default=True,
+    help="here: the vehicle, where it stands at the pre-flight, is the mission's start pose "
+    "(position and heading; put it down facing the start's heading): the mission, its map and "
+    "geofence move with it. as-is: the autopilot's local frame is the mission's (a surveyed "
+    "origin, e.g. motion capture); the vehicle must then stand at the start.",
+)
 @obstacles_option
 @mobility_option
 @json_option
@@ -115,6 +125,7 @@ def fly(
     params: tuple[str, ...],
     pose_udp: str | None,
     pose_as: str,
+    start: Literal["here", "as-is"],
     obstacles: bool | None,
     mobility: str | None,
     as_json: bool,
@@ -136,15 +147,18 @@ def fly(
       rollo fly test_course --connect udpin:0.0.0.0:14540 --dry-run
       rollo fly test_course --connect tcp:127.0.0.1:5760 --autopilot ardupilot --yes
       rollo fly test_course --connect udpin:0.0.0.0:14540 --mobility fly-only --no-obstacles
+      rollo fly test_course --connect udpin:0.0.0.0:14540 --start as-is   # mocap frame
     """
 
     def body() -> int:
         from rollocli.config import load_mission, load_profile  # noqa: PLC0415
 
         request = _request(url, autopilot, timeout_s, signing_key, dry_run, params, pose_udp)
-        request = dataclasses.replace(request, pose_as_odometry=pose_as == "odometry")
+        request = dataclasses.replace(request, pose_as_odometry=pose_as == "odometry", start=start)
         mission = load_mission(mission_name, obstacles=obstacles, mobility=mobility)
         profile = load_profile(profile_name)
+        for line in dict.fromkeys(mission.check_against(profile)):
+            click.echo(f"warning: {line}", err=True)
         sources = (mission_name, profile_name)
         return _fly(request, mission, profile, sources, out, yes=yes, as_json=as_json)
 

@@ -1,4 +1,5 @@
-"""Frame conversions. The only place ENU/FLU meets NED/FRD.
+"""Frame conversions. The only place ENU/FLU meets NED/FRD, and the mission frame meets the
+autopilot's local one (:class:`MissionFrame`).
 
 Quaternion order is in every name: ``_xyzw`` is scalar-last (rollo, scipy, pybullet, Foxglove),
 ``_wxyz`` scalar-first (MAVLink). ``q_wb`` maps body-frame vectors into the world frame.
@@ -7,7 +8,9 @@ Quaternion order is in every name: ``_xyzw`` is scalar-last (rollo, scipy, pybul
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from rollocli.geometry.angles import wrap_pi
 
 __all__ = [
+    "MissionFrame",
     "RollingFrame",
     "enu_to_ned",
     "euler_from_quat_xyzw",
@@ -200,3 +204,120 @@ class RollingFrame:
     def yaw_wrapped(self) -> float:
         """Heading wrapped into [-π, π)."""
         return wrap_pi(self.yaw_rad)
+
+
+@dataclass(frozen=True)
+class MissionFrame:
+    """Where the mission's frame sits in the autopilot's local frame (both ENU): a rotation about
+    z and a translation, ``p_mission = R(yaw_offset) p_local + translation``.
+
+    PX4's and ArduPilot's local origin is wherever the EKF started, and their heading is the
+    compass's (or the external pose's); a mission's coordinates are a room's. ``rollo fly``
+    either anchors the mission at the vehicle (:meth:`anchored`: the vehicle, where it stands
+    when the pre-flight runs, *is* the mission's start pose) or takes the local frame as it is
+    (:meth:`identity`). Every value that crosses between rollo and the autopilot goes through
+    these methods, in both directions: telemetry in (:meth:`point_to_mission`,
+    :meth:`vector_to_mission`, :meth:`quat_to_mission`), set-points out (:meth:`point_to_local`,
+    :meth:`quat_to_local`, :meth:`yaw_to_local`). Body-frame quantities (rates, the lidar, the
+    height sensors) do not change.
+
+    Attributes:
+        mode: ``here`` (anchored) or ``as-is``.
+        yaw_offset_rad: the mission's heading minus the local one.
+        translation_m: the local origin in the mission frame (3,).
+    """
+
+    mode: str
+    yaw_offset_rad: float
+    translation_m: tuple[float, float, float]
+
+    @classmethod
+    def identity(cls) -> MissionFrame:
+        """``as-is``: the mission frame is the autopilot's local frame."""
+        return cls("as-is", 0.0, (0.0, 0.0, 0.0))
+
+    @classmethod
+    def anchored(
+        cls,
+        p_local_m: ArrayLike,
+        yaw_local_rad: float,
+        p_mission_m: ArrayLike,
+        yaw_mission_rad: float,
+    ) -> MissionFrame:
+        """``here``: the frame in which the vehicle at ``p_local_m``, heading ``yaw_local_rad``,
+        is at ``p_mission_m`` heading ``yaw_mission_rad`` (position and heading both anchor)."""
+        psi = wrap_pi(yaw_mission_rad - yaw_local_rad)
+        rotated = _rot_z(psi) @ np.asarray(p_local_m, dtype=float)
+        t = np.asarray(p_mission_m, dtype=float) - rotated
+        return cls("here", psi, (float(t[0]), float(t[1]), float(t[2])))
+
+    def point_to_mission(self, p_local_m: ArrayLike) -> Vec:
+        """A local position (3,) or (N, 3) in the mission frame."""
+        p = np.asarray(p_local_m, dtype=float)
+        out: Vec = p @ _rot_z(self.yaw_offset_rad).T + np.asarray(self.translation_m, dtype=float)
+        return out
+
+    def point_to_local(self, p_mission_m: ArrayLike) -> Vec:
+        """A mission position in the local frame (the inverse of :meth:`point_to_mission`)."""
+        p = np.asarray(p_mission_m, dtype=float) - np.asarray(self.translation_m, dtype=float)
+        out: Vec = p @ _rot_z(-self.yaw_offset_rad).T
+        return out
+
+    def vector_to_mission(self, v_local: ArrayLike) -> Vec:
+        """A local world vector (velocity) in the mission frame: rotated only."""
+        return np.asarray(v_local, dtype=float) @ _rot_z(self.yaw_offset_rad).T
+
+    def vector_to_local(self, v_mission: ArrayLike) -> Vec:
+        """A mission world vector in the local frame: rotated only."""
+        return np.asarray(v_mission, dtype=float) @ _rot_z(-self.yaw_offset_rad).T
+
+    def quat_to_mission(self, q_local_xyzw: ArrayLike) -> Vec:
+        """An attitude (body in the local world, scalar last) in the mission world."""
+        return _unit(quat_multiply_xyzw(_q_z(self.yaw_offset_rad), q_local_xyzw))
+
+    def quat_to_local(self, q_mission_xyzw: ArrayLike) -> Vec:
+        """An attitude in the mission world, in the local world."""
+        return _unit(quat_multiply_xyzw(_q_z(-self.yaw_offset_rad), q_mission_xyzw))
+
+    def yaw_to_local(self, yaw_mission_rad: float) -> float:
+        """A mission heading as a local one (wrapped to [-π, π))."""
+        return wrap_pi(yaw_mission_rad - self.yaw_offset_rad)
+
+    def bounds_to_local_corners(self, bounds_m: tuple[Sequence[float], Sequence[float]]) -> Vec:
+        """The eight corners of mission bounds (the geofence) in the local frame, (8, 3)."""
+        lo, hi = (np.asarray(b, dtype=float) for b in bounds_m)
+        corners = np.array(
+            [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+        )
+        return self.point_to_local(corners)
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain data for the log and ``--json``."""
+        return {
+            "mode": self.mode,
+            "yaw_offset_deg": math.degrees(self.yaw_offset_rad),
+            "translation_m": list(self.translation_m),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> MissionFrame:
+        """Read :meth:`to_dict`'s output back (from the log's ``/rollo/frame``)."""
+        t = [float(v) for v in data["translation_m"]]
+        return cls(
+            str(data["mode"]), math.radians(float(data["yaw_offset_deg"])), (t[0], t[1], t[2])
+        )
+
+
+def _rot_z(psi: float) -> Vec:
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _q_z(psi: float) -> Vec:
+    return np.array([0.0, 0.0, math.sin(psi / 2.0), math.cos(psi / 2.0)])
+
+
+def _unit(q: Vec) -> Vec:
+    q = q / np.linalg.norm(q)
+    out: Vec = -q if q[3] < 0 else q
+    return out

@@ -8,12 +8,18 @@ below the autonomy: the mission runner is handed in (``run_autonomy``), never im
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
+import numpy as np
+
 from rollocli.errors import LinkError
+from rollocli.geometry.angles import wrap_pi
+from rollocli.geometry.frames import MissionFrame, yaw_from_quat_xyzw
 from rollocli.link.errors import PreflightRefusedError
 from rollocli.link.link import Link
 from rollocli.link.pose import PoseForwarder
@@ -34,8 +40,16 @@ from rollocli.link.supervisor import Failsafe, Phase, Supervisor, SupervisorConf
 if TYPE_CHECKING:
     from rollocli.config import Mission, Profile
     from rollocli.recording import Recorder
+    from rollocli.vehicle import StateEstimate
 
-__all__ = ["EXIT_CODES", "FlightRequest", "FlightResult", "flight_outcome", "fly_mission"]
+__all__ = [
+    "EXIT_CODES",
+    "TOPIC_FRAME",
+    "FlightRequest",
+    "FlightResult",
+    "flight_outcome",
+    "fly_mission",
+]
 
 #: Let the streams asked for at connection arrive before the pre-flight reads them.
 STREAMS_SETTLE_S = 0.5
@@ -97,6 +111,9 @@ class FlightRequest:
         params: ``(NAME, value)`` set before the pre-flight (not in a dry run).
         pose_address: ``(host, port)`` of the external pose's UDP datagrams, or None.
         pose_as_odometry: forward the pose as ODOMETRY instead of VISION_POSITION_ESTIMATE.
+        start: ``here``: the mission frame is anchored at the vehicle's pose (position and
+            heading) when the pre-flight runs; ``as-is``: the autopilot's local frame is the
+            mission's (:class:`~rollocli.geometry.frames.MissionFrame`).
     """
 
     url: str
@@ -107,6 +124,7 @@ class FlightRequest:
     params: tuple[tuple[str, float], ...] = ()
     pose_address: tuple[str, int] | None = None
     pose_as_odometry: bool = False
+    start: Literal["here", "as-is"] = "here"
 
 
 @dataclass(frozen=True)
@@ -125,6 +143,7 @@ class FlightResult:
         log: the MCAP's path.
         warning: what the operator must know when rollo stopped before the vehicle was
             disarmed ("" otherwise).
+        frame: where the mission frame sat in the autopilot's local frame.
     """
 
     report: PreflightReport
@@ -138,6 +157,7 @@ class FlightResult:
     shadow_records: int = 0
     log: str = ""
     warning: str = ""
+    frame: MissionFrame = field(default_factory=MissionFrame.identity)
 
     @property
     def landed_and_done(self) -> bool:
@@ -166,6 +186,7 @@ class FlightResult:
             "shadow_records": self.shadow_records,
             "log": self.log,
             "warning": self.warning or None,
+            "frame": self.frame.to_dict(),
         }
 
 
@@ -227,11 +248,12 @@ def fly_mission(
         time.sleep(STREAMS_SETTLE_S)
         start = mission.start_p_world_m
         inputs = gather_inputs(link)
+        frame = _mission_frame(request.start, inputs.estimate, mission, profile)
         rolling = mission.mobility is not Mobility.FLY_ONLY
         hover = autopilot_hover(inputs.params, link.autopilot)
         flight_profile = profile if hover is None else profile_with_hover(profile, hover)
         report = run_preflight(
-            inputs,
+            dataclasses.replace(inputs, estimate=_to_mission(frame, inputs.estimate)),
             profile,
             start_xy_m=(start[0], start[1]),
             start_tolerance_m=max(0.5, mission.tolerance_m),
@@ -239,6 +261,9 @@ def fly_mission(
             rolling=rolling,
             external_pose=forwarder is not None,
         )
+        extra = [_frame_check(frame, inputs.estimate, request.start)]
+        extra += _pose_clearance(frame, inputs.estimate, mission, profile)
+        report = PreflightReport(report.url, report.autopilot, (*report.checks, *extra))
         if hover is not None:
             scale = flight_profile.rotors.max_thrust_total_n / profile.rotors.max_thrust_total_n
             line = Check(
@@ -253,12 +278,14 @@ def fly_mission(
             raise PreflightRefusedError([(c.name, c.detail) for c in report.failed])
         if not request.dry_run:
             confirm(link.autopilot.rollo_mode_name)
+            _still_where_anchored(frame, inputs.estimate, link.estimate())
         guard = _param_guard(link, inputs.params, rolling=rolling, dry_run=request.dry_run)
         if guard is not None and not guard.apply(Stance.GROUND):
             values = ", ".join(f"{n}={v:g}" for n, v in guard.user.items())
             msg = f"the autopilot did not take rollo's on-the-ground parameters (yours: {values})"
             raise LinkError(msg)
         recorder = open_recorder()
+        recorder.json(TOPIC_FRAME, FRAME_SCHEMA_NAME, 0.0, frame.to_dict(), FRAME_SCHEMA)
         supervisor = Supervisor(
             SupervisorConfig(
                 bounds_m=mission.bounds_m,
@@ -267,7 +294,7 @@ def fly_mission(
                 dry_run=request.dry_run,
             )
         )
-        session = FlightSession(link, supervisor, recorder, guard=guard, notify=notify)
+        session = FlightSession(link, supervisor, recorder, guard=guard, notify=notify, frame=frame)
         unrestored: list[str] = []
         user_values = {} if guard is None else dict(guard.user)
         how = "running"
@@ -317,6 +344,7 @@ def fly_mission(
             shadow_records=len(link.dry),
             log=str(recorder.path),
             warning=warning,
+            frame=frame,
         )
     finally:
         if guard is not None:
@@ -324,6 +352,108 @@ def fly_mission(
         if forwarder is not None:
             forwarder.stop()
         link.close()
+
+
+#: The log's record of the mission frame (one message at t 0): ``MissionFrame.to_dict()``.
+TOPIC_FRAME = "/rollo/frame"
+FRAME_SCHEMA_NAME = "rollo.MissionFrame.v1"
+FRAME_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "title": FRAME_SCHEMA_NAME,
+    "description": "p_mission = Rz(yaw_offset) p_local + translation (both ENU); read it back "
+    "with rollocli.geometry.frames.MissionFrame.from_dict",
+    "properties": {
+        "mode": {"type": "string", "enum": ["here", "as-is"]},
+        "yaw_offset_deg": {"type": "number"},
+        "translation_m": {"type": "array", "items": {"type": "number"}},
+    },
+}
+#: How far the vehicle may move between the pre-flight (which anchors ``here``) and arming.
+ANCHOR_DRIFT_M = 0.25
+ANCHOR_DRIFT_DEG = 10.0
+
+
+def _rest_pose(mission: Mission, profile: Profile) -> tuple[tuple[float, float, float], float]:
+    """The body's pose standing at the mission's start (as ``rollo sim`` places it)."""
+    x, y, z = mission.start_p_world_m
+    return (x, y, z + profile.wheels.radius_m), mission.start_yaw_rad
+
+
+def _mission_frame(
+    start: str, estimate: StateEstimate | None, mission: Mission, profile: Profile
+) -> MissionFrame:
+    """``here``: anchored at the vehicle's pose now (needs a valid estimate); else as-is."""
+    if start != "here" or estimate is None or not estimate.valid:
+        return MissionFrame.identity() if start != "here" else MissionFrame("here", 0.0, (0, 0, 0))
+    p, yaw = _rest_pose(mission, profile)
+    return MissionFrame.anchored(estimate.p_world_m, yaw_from_quat_xyzw(estimate.q_wb_xyzw), p, yaw)
+
+
+def _to_mission(frame: MissionFrame, est: StateEstimate | None) -> StateEstimate | None:
+    if est is None:
+        return None
+    return dataclasses.replace(
+        est,
+        p_world_m=frame.point_to_mission(est.p_world_m),
+        v_world_m_s=frame.vector_to_mission(est.v_world_m_s),
+        q_wb_xyzw=frame.quat_to_mission(est.q_wb_xyzw),
+    )
+
+
+def _frame_check(frame: MissionFrame, est: StateEstimate | None, start: str) -> Check:
+    """The report's line on the mission frame."""
+    if start != "here":
+        return Check("frame", Severity.INFO, "as-is: the autopilot's local frame is the mission's")
+    if est is None or not est.valid:
+        return Check("frame", Severity.FAIL, "here: no valid position to anchor the mission at")
+    p = est.p_world_m
+    yaw = math.degrees(yaw_from_quat_xyzw(est.q_wb_xyzw))
+    t = frame.translation_m
+    return Check(
+        "frame",
+        Severity.OK,
+        f"here: the vehicle at local ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m, heading {yaw:.0f} deg "
+        f"is the mission's start; mission = local turned {math.degrees(frame.yaw_offset_rad):.1f}"
+        f" deg, moved ({t[0]:.2f}, {t[1]:.2f}, {t[2]:.2f}) m",
+    )
+
+
+def _pose_clearance(
+    frame: MissionFrame, est: StateEstimate | None, mission: Mission, profile: Profile
+) -> list[Check]:
+    """The vehicle where it stands, in the mission frame, checked as a start: clear of every
+    solid and of the world's edge by the vehicle's half-width + buffer, goals reachable."""
+    from rollocli.config.mission import Start  # noqa: PLC0415
+    from rollocli.errors import ConfigError  # noqa: PLC0415
+
+    if est is None or not est.valid:
+        return []
+    p = frame.point_to_mission(est.p_world_m)
+    yaw = yaw_from_quat_xyzw(frame.quat_to_mission(est.q_wb_xyzw))
+    here = dataclasses.replace(mission, start=Start(float(p[0]), float(p[1]), math.degrees(yaw)))
+    try:
+        here.check_against(profile)
+    except ConfigError as error:
+        return [
+            Check("start clearance", Severity.FAIL, f"where the vehicle stands: {error.message}")
+        ]
+    return [Check("start clearance", Severity.OK, "the vehicle stands clear of every solid")]
+
+
+def _still_where_anchored(
+    frame: MissionFrame, then: StateEstimate | None, now: StateEstimate | None
+) -> None:
+    """Refuse to arm a ``here`` flight whose vehicle moved after the pre-flight anchored it."""
+    if frame.mode != "here" or then is None or now is None or not now.valid:
+        return
+    moved_m = float(np.linalg.norm(np.asarray(now.p_world_m) - np.asarray(then.p_world_m)))
+    turned = wrap_pi(yaw_from_quat_xyzw(now.q_wb_xyzw) - yaw_from_quat_xyzw(then.q_wb_xyzw))
+    if moved_m > ANCHOR_DRIFT_M or abs(math.degrees(turned)) > ANCHOR_DRIFT_DEG:
+        msg = (
+            f"the vehicle moved {moved_m:.2f} m and turned {math.degrees(turned):.0f} deg since "
+            "the pre-flight anchored the mission on it: run rollo fly again"
+        )
+        raise LinkError(msg)
 
 
 def _restore(guard: ParamGuard) -> list[str]:

@@ -14,6 +14,7 @@ drop it (link lost, pilot in control) or turn the flight into a landing.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import signal
 import threading
 import time
@@ -22,7 +23,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from rollocli.errors import LinkError
-from rollocli.geometry.frames import quat_from_euler_xyzw, yaw_from_quat_xyzw
+from rollocli.geometry.frames import MissionFrame, quat_from_euler_xyzw, yaw_from_quat_xyzw
 from rollocli.link.errors import CommandRefusedError, PreflightRefusedError
 from rollocli.link.protocol import Autopilot, FlightMode
 from rollocli.link.safety import ParamGuard, Stance
@@ -30,7 +31,7 @@ from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
 from rollocli.link.telemetry import ForwardedReadings
 from rollocli.mavlink.vocabulary import LandedState
-from rollocli.vehicle import AttitudeTarget, ControlProfile
+from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
 
 if TYPE_CHECKING:
     from rollocli.link.link import Link
@@ -57,6 +58,10 @@ class FlightSession(ForwardedReadings):
             safety`); None changes none (ArduPilot, fly-only missions, dry runs).
         notify: told every supervisor phase change and failsafe, as one line (the CLI prints
             it; the core does not).
+        frame: where the mission frame sits in the autopilot's local frame: the session's
+            readings are in the mission frame and its set-points are turned back into the local
+            one (:class:`~rollocli.geometry.frames.MissionFrame`); the supervisor, its geofence
+            and holds, and the log all work in the mission frame.
     """
 
     def __init__(
@@ -67,8 +72,10 @@ class FlightSession(ForwardedReadings):
         sleep: Callable[[float], None] = time.sleep,
         guard: ParamGuard | None = None,
         notify: Callable[[str], None] = lambda _text: None,
+        frame: MissionFrame | None = None,
     ) -> None:
         self.link = link
+        self.frame = MissionFrame.identity() if frame is None else frame
         self.guard = guard
         self._notify = notify
         self._told = 0
@@ -173,7 +180,7 @@ class FlightSession(ForwardedReadings):
             t_s = link.time_s()
             status = link.status()
             wanted = self._gate(t_s, status, wanted)
-            decision = self.supervisor.step(t_s, status, link.estimate(), link.battery(), wanted)
+            decision = self.supervisor.step(t_s, status, self.estimate(), link.battery(), wanted)
             if self.guard is not None and decision.phase not in (
                 Phase.IDLE,
                 Phase.ACTIVE,
@@ -240,10 +247,15 @@ class FlightSession(ForwardedReadings):
         if d.phase is not self._phase_logged:
             self._event("supervisor", f"phase {d.phase.value}", t_s)
             self._phase_logged = d.phase
+        frame = self.frame
         if d.action is Action.SEND_ATTITUDE and d.attitude is not None:
-            link.offboard.send_attitude_target(d.attitude)
+            q = frame.quat_to_local(d.attitude.q_wb_xyzw)
+            local = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+            link.offboard.send_attitude_target(dataclasses.replace(d.attitude, q_wb_xyzw=local))
         elif d.action is Action.SEND_POSITION_HOLD and d.hold_p_world_m is not None:
-            link.offboard.send_position_target(t_s, d.hold_p_world_m, d.hold_yaw_rad)
+            p = frame.point_to_local(d.hold_p_world_m)
+            yaw = frame.yaw_to_local(d.hold_yaw_rad)
+            link.offboard.send_position_target(t_s, (float(p[0]), float(p[1]), float(p[2])), yaw)
         elif d.action is Action.SET_LAND_MODE:
             link.commands.send_mode(FlightMode.LAND)
         elif d.action is Action.DISARM:
@@ -276,7 +288,7 @@ class FlightSession(ForwardedReadings):
         if recorder is None or recorder.closed:
             return
         t_s = self.log_time_s()
-        est = self.link.estimate()
+        est = self.estimate()
         if est is not None:
             recorder.state(TOPIC_STATE_ESTIMATE, t_s, est)
         battery = self.link.battery()
@@ -335,6 +347,19 @@ class FlightSession(ForwardedReadings):
     # ------------------------------------------------------------------ Vehicle
     def _readings(self) -> Link:
         return self.link
+
+    def estimate(self) -> StateEstimate | None:
+        """The EKF's estimate in the mission frame (:attr:`frame`)."""
+        est = self.link.estimate()
+        if est is None:
+            return None
+        f = self.frame
+        return dataclasses.replace(
+            est,
+            p_world_m=f.point_to_mission(est.p_world_m),
+            v_world_m_s=f.vector_to_mission(est.v_world_m_s),
+            q_wb_xyzw=f.quat_to_mission(est.q_wb_xyzw),
+        )
 
     def send_attitude_target(self, target: AttitudeTarget) -> None:
         """Hand the controller's target to the supervisor (see :meth:`cycle`).

@@ -26,6 +26,7 @@ from rollocli.link import (
 )
 from rollocli.link.preflight import PreflightReport
 from rollocli.link.safety import ParamGuard
+from rollocli.mavlink.vocabulary import LandedState
 from rollocli.vehicle import AttitudeTarget, ControlProfile
 from tests.link.fake_autopilot import APM_GUIDED, PX4_LAND, PX4_OFFBOARD, PX4_POSCTL, FakeAutopilot
 
@@ -213,7 +214,8 @@ def test_second_interrupt_in_the_air_leaves_and_ctrl_backslash_kills(
 ) -> None:
     fake, session = flight("px4", land_time_s=30.0)  # a landing that takes long
     with Driver(session):
-        time.sleep(0.1)
+        # In the air first (a stale ON_GROUND from before arming would read as landed).
+        assert wait_for(lambda: session.link.status().landed_state is LandedState.IN_AIR)
         session.interrupt()
         assert wait_for(lambda: fake.custom_mode == PX4_LAND)
         time.sleep(1.2)  # well after the first: still no kill in the air
