@@ -175,3 +175,31 @@ def test_kill_9_while_rolling_leaves_px4_disarmed(tmp_path: Path) -> None:
     assert rolled_to[0] > x + 0.05  # it was rolling when killed
     assert disarmed_after_s < 1.0 + 1.5  # COM_OF_LOSS_T, plus the wall-clock margin under load
     assert obl == 7
+
+
+def test_start_here_rolls_the_mission_from_where_the_vehicle_stands(tmp_path: Path) -> None:
+    """Issue 15 item 3 end to end: the plant stands 2 m east and 1 m north of the mission's
+    start, facing north; with ``--start here`` the mission (1.6 m ahead) is laid out from it, so
+    the vehicle rolls 1.6 m north in the autopilot's frame and reaches the goal."""
+    port = _free_udp_port()
+    mission_path = tmp_path / "short_roll.yaml"
+    mission_path.write_text(MISSION)
+    profile = load_profile()
+    start_local = (2.0, 1.0, profile.wheels.radius_m)
+    plant = Plant(profile, (), start_p_world_m=start_local, start_yaw_rad=np.pi / 2, lidar=False)
+    server = MavlinkPlant(plant, url=f"udpout:127.0.0.1:{port}", autopilot="px4")
+    log = tmp_path / "here.mcap"
+    args = ["fly", str(mission_path), "--connect", f"udpin:127.0.0.1:{port}", "--autopilot"]
+    args += ["px4", "--yes", "--json", "--out", str(log), "--param", "COM_OBL_RC_ACT=4"]
+    with plant, server:
+        server.start()
+        result = CliRunner().invoke(cli, args)
+        end_local = server.status().p_world_m
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "goal_reached"
+    assert doc["frame"]["mode"] == "here"
+    assert doc["frame"]["yaw_offset_deg"] == pytest.approx(-90.0, abs=2.0)
+    # 1.6 m "east" in the mission is 1.6 m north here (the goal's tolerance is 0.3 m).
+    assert end_local[0] == pytest.approx(2.0, abs=0.35)
+    assert end_local[1] == pytest.approx(1.0 + 1.6, abs=0.35)

@@ -295,3 +295,21 @@ def test_fly_only_changes_no_parameter(fake_factory: Factory, tmp_path: Path) ->
     fake = fake_factory(position_ned_m=START_NED, params=USER_PX4)
     run("--connect", fake.url, "--yes", "--mobility", "fly-only", "--out", str(tmp_path / "f.mcap"))
     assert fake.param_sets() == []
+
+
+def test_the_take_off_starts_at_the_autopilots_measured_hover(
+    fake_factory: Factory, tmp_path: Path
+) -> None:
+    # Issue 15 item 12: the profile hovers at 0.664, the autopilot measured 0.50 (MPC_THR_HOVER):
+    # the take-off used to open at 0.93 (and about 1.0 for a second on PX4 SIH); it now opens at
+    # the measured hover and rollo flies the profile scaled to it.
+    hover = {"MPC_THR_HOVER": (0.5, mav2.MAV_PARAM_TYPE_REAL32)}
+    fake = fake_factory(position_ned_m=START_NED, params=hover)
+    out_file = str(tmp_path / "t.mcap")
+    code, out, _ = run("--connect", fake.url, "--yes", "--mobility", "fly-only", "--out", out_file)
+    assert code == 4, out
+    assert "flying with the autopilot's hover throttle 0.500" in out
+    thrusts = [r.msg.thrust for r in fake.of_type("SET_ATTITUDE_TARGET") if r.msg.thrust > 0.0]
+    assert thrusts
+    assert thrusts[0] == pytest.approx(0.5, abs=0.01)
+    assert max(thrusts[:10]) < 0.5 * (1 + 2.5 / 9.80665) + 1e-6  # the ramp's ceiling
