@@ -10,16 +10,18 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import click
 
 from rollocli.config import DEFAULT_PROFILE
 
 __all__ = [
+    "AUTOPILOTS",
     "FINITE",
+    "FOLDER",
     "OUTPUTS_META_KEY",
     "POSITIVE",
     "FiniteFloat",
@@ -28,6 +30,7 @@ __all__ = [
     "OutputFile",
     "PositiveFloat",
     "Seed",
+    "autopilot_option",
     "input_file",
     "json_option",
     "mobility_option",
@@ -38,6 +41,8 @@ __all__ = [
     "seed_option",
 ]
 
+
+_F = TypeVar("_F", bound=Callable[..., Any])
 
 #: ``click.Context.meta`` key listing the files the command's :class:`OutputFile` options name.
 OUTPUTS_META_KEY = "rollo.output_files"
@@ -64,45 +69,46 @@ def _fail(param: click.Parameter | None, message: str) -> OneLineBadParameter:
     return OneLineBadParameter(message, param=param, param_hint=hint)
 
 
-class PositiveFloat(click.ParamType[float]):
-    """A finite number > 0 (NaN, inf, 0 and negative numbers are refused)."""
-
-    name = "number"
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        if isinstance(value, float):
-            number = value
-        else:
-            try:
-                number = float(str(value).strip())
-            except ValueError:
-                raise _fail(param, f"expected a number, got {value!r}") from None
-        if not (math.isfinite(number) and number > 0):
-            raise _fail(param, f"expected a positive finite number, got {value}")
-        return number
-
-
-#: A finite number > 0: seconds, watts, kilograms.
-POSITIVE = PositiveFloat()
-
-
 class FiniteFloat(click.ParamType[float]):
     """A finite number of either sign (NaN and inf are refused)."""
 
     name = "number"
+    #: What the error says was expected.
+    expected = "a finite number"
+
+    def accepts(self, number: float) -> bool:
+        """Whether a parsed number is in range."""
+        return math.isfinite(number)
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
         try:
             number = float(value) if isinstance(value, float) else float(str(value).strip())
         except ValueError:
             raise _fail(param, f"expected a number, got {value!r}") from None
-        if not math.isfinite(number):
-            raise _fail(param, f"expected a finite number, got {value}")
+        if not self.accepts(number):
+            raise _fail(param, f"expected {self.expected}, got {value}")
         return number
 
 
 #: A finite number: a step that may go either way.
 FINITE = FiniteFloat()
+
+#: A folder rollo reads or fills (it need not exist yet; a file of that name is refused).
+FOLDER = click.Path(file_okay=False, path_type=Path)
+
+
+class PositiveFloat(FiniteFloat):
+    """A finite number > 0 (NaN, inf, 0 and negative numbers are refused)."""
+
+    expected = "a positive finite number"
+
+    def accepts(self, number: float) -> bool:
+        """Finite and above zero."""
+        return math.isfinite(number) and number > 0
+
+
+#: A finite number > 0: seconds, watts, kilograms.
+POSITIVE = PositiveFloat()
 
 
 class Seed(click.ParamType[int]):
@@ -223,3 +229,20 @@ mobility_option = click.option(
     default=None,
     help="Override the mission's mobility.",
 )
+
+#: The flight stacks rollo speaks MAVLink with (:class:`rollocli.mavlink.Autopilot`'s values,
+#: spelled out here so that parsing a command line does not load pymavlink).
+AUTOPILOTS = ("px4", "ardupilot")
+
+
+def autopilot_option(
+    name: str, help_text: str, *, default: str | None = None
+) -> Callable[[_F], _F]:
+    """An option naming one of :data:`AUTOPILOTS` (``--autopilot``, ``--physics-for``)."""
+    return click.option(
+        name,
+        type=click.Choice(AUTOPILOTS),
+        default=default,
+        show_default=default is not None,
+        help=help_text,
+    )
