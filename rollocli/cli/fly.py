@@ -99,6 +99,16 @@ __all__ = ["fly"]
     show_default=True,
     help="Forward the pose as VISION_POSITION_ESTIMATE or ODOMETRY.",
 )
+@click.option(
+    "--start",
+    type=click.Choice(["here", "as-is"]),
+    default="here",
+    show_default=True,
+    help="here: the vehicle, where it stands at the pre-flight, is the mission's start pose "
+    "(position and heading; put it down facing the start's heading): the mission, its map and "
+    "geofence move with it. as-is: the autopilot's local frame is the mission's (a surveyed "
+    "origin, e.g. motion capture); the vehicle must then stand at the start.",
+)
 @obstacles_option
 @mobility_option
 @json_option
@@ -115,6 +125,7 @@ def fly(
     params: tuple[str, ...],
     pose_udp: str | None,
     pose_as: str,
+    start: Literal["here", "as-is"],
     obstacles: bool | None,
     mobility: str | None,
     as_json: bool,
@@ -123,7 +134,11 @@ def fly(
 
     Connects, prints the pre-flight report (heartbeat, position, battery, start, geofence and the
     autopilot's failsafe, hover and land-detector parameters), asks before arming unless --yes,
-    flies, lands and disarms. Ctrl-C lands; a second Ctrl-C force-disarms. Exit code: 0 goal
+    flies, lands and disarms. Ctrl-C lands; a second Ctrl-C force-disarms on the ground and, in
+    the air, leaves the landing to the autopilot; Ctrl-\\ force-disarms anywhere (in the air the
+    vehicle falls). On PX4, for a mission that rolls, rollo sets COM_OBL_RC_ACT 7 and
+    COM_DISARM_LAND/PRFLT -1 while on the ground and restores yours in the air, at the landing
+    and at every exit (see the README). Exit code: 0 goal
     reached (landed and disarmed), 3 collision or geofence, 4 time-out, 5 no path, 130
     interrupted, 1 anything else (the JSON's "outcome" says which).
 
@@ -132,15 +147,18 @@ def fly(
       rollo fly test_course --connect udpin:0.0.0.0:14540 --dry-run
       rollo fly test_course --connect tcp:127.0.0.1:5760 --autopilot ardupilot --yes
       rollo fly test_course --connect udpin:0.0.0.0:14540 --mobility fly-only --no-obstacles
+      rollo fly test_course --connect udpin:0.0.0.0:14540 --start as-is   # mocap frame
     """
 
     def body() -> int:
         from rollocli.config import load_mission, load_profile  # noqa: PLC0415
 
         request = _request(url, autopilot, timeout_s, signing_key, dry_run, params, pose_udp)
-        request = dataclasses.replace(request, pose_as_odometry=pose_as == "odometry")
+        request = dataclasses.replace(request, pose_as_odometry=pose_as == "odometry", start=start)
         mission = load_mission(mission_name, obstacles=obstacles, mobility=mobility)
         profile = load_profile(profile_name)
+        for line in dict.fromkeys(mission.check_against(profile)):
+            click.echo(f"warning: {line}", err=True)
         sources = (mission_name, profile_name)
         return _fly(request, mission, profile, sources, out, yes=yes, as_json=as_json)
 
@@ -202,12 +220,15 @@ def _fly(
             mission_yaml=resolve(mission_name, "missions").read_text(encoding="utf-8"),
         )
 
-    def run_autonomy(session: FlightSession, recorder: Recorder, supervisor: Supervisor) -> str:
-        """Run the autonomy — the pipeline ``rollo sim`` runs — on the flight session."""
+    def run_autonomy(
+        session: FlightSession, recorder: Recorder, supervisor: Supervisor, flight: Profile
+    ) -> str:
+        """Run the autonomy — the pipeline ``rollo sim`` runs — on the flight session, with the
+        flight's profile (the autopilot's measured hover throttle)."""
         from rollocli.autonomy import run_mission  # noqa: PLC0415
 
         del supervisor  # the session applies it to every set-point; the runner needs only `active`
-        return run_mission(session, mission, profile, recorder).value
+        return run_mission(session, mission, flight, recorder).value
 
     reports: list[PreflightReport] = []
 
@@ -225,6 +246,7 @@ def _fly(
             run_autonomy=run_autonomy,
             on_report=on_report,
             confirm=(lambda _mode: None) if yes else _confirm,
+            notify=lambda text: click.echo(f"  {text}", err=True),
         )
     except PreflightRefusedError:
         if as_json and reports:
