@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
+import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -457,11 +459,22 @@ def _still_where_anchored(
 
 
 def _restore(guard: ParamGuard) -> list[str]:
-    """Put the user's parameters back; the names the autopilot did not confirm."""
+    """Put the user's parameters back; the names the autopilot did not confirm.
+
+    Ctrl-C and SIGTERM wait for it (at most the restore's 3 s): an operator pressing Ctrl-C
+    again as rollo exits must not leave the autopilot with rollo's on-the-ground values.
+    """
+    held: dict[signal.Signals, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            held[sig] = signal.signal(sig, signal.SIG_IGN)
     try:
         return guard.restore()
     except LinkError:
         return sorted(guard.changed)
+    finally:
+        for sig, old in held.items():
+            signal.signal(sig, old)
 
 
 def _param_guard(
