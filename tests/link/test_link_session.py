@@ -323,7 +323,11 @@ def test_one_time_base_and_recording_until_disarm(
         read_run,
     )
 
-    _, session = flight("px4")
+    # A landing that lasts (1 s, not the fake's 0.3 s), from the air: the link must have seen
+    # IN_AIR first, or a stale ON_GROUND from before arming reads as landed and the session
+    # disarms at once, with nothing to record in between (seen under CI's load: 5 records).
+    _, session = flight("px4", land_time_s=1.0)
+    assert wait_for(lambda: session.link.status().landed_state is LandedState.IN_AIR)
     path = tmp_path / "session.mcap"
     session.recorder = Recorder(path)
     lag_s = 2.0

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import socket
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 from pymavlink import mavutil
@@ -181,3 +182,104 @@ def wait_until(cond: Callable[[], bool], timeout_s: float) -> bool:
             return True
         time.sleep(0.01)
     return cond()
+
+
+#: Wall-clock cap on a wait bounded in simulated time: only a SITL that has stopped stepping
+#: (a hang, a dead thread) meets it. CI's 2 cores under the suite's load ran the plant at well
+#: under ``SPEED`` (the pacing slips and re-anchors), so a wall bound of ``sim_s / SPEED`` failed
+#: runs whose simulated behaviour was right.
+STALL_WALL_S = 60.0
+
+
+def wait_sim(sitl: MavlinkPlant, cond: Callable[[], bool], sim_s: float) -> bool:
+    """Poll ``cond`` until it holds or ``sim_s`` of the SITL's simulated time have passed.
+
+    The bound is on the autopilot's clock, which is what the tests' timeouts are about (``COM_*``
+    and ``DISARM_DELAY`` are simulated seconds); the wall clock bounds only a stall.
+    """
+    t_end = sitl.status().t_s + sim_s
+    wall_end = time.monotonic() + STALL_WALL_S + 2.0 * sim_s / SPEED
+    while time.monotonic() < wall_end:
+        done = sitl.status().t_s >= t_end  # read before cond: a late cond still counts
+        if cond():
+            return True
+        if done:
+            return False
+        time.sleep(0.01)
+    return cond()
+
+
+_UNSET = object()
+
+
+class Timeline:
+    """The autopilot's state changes stamped with the tick they happened at, in the SITL's thread.
+
+    A test that reads ``sitl.status().t_s`` after ``wait_until`` saw a change gets a time late by
+    however long the test thread waited for a core, times ``SPEED`` (100 ms of load is 0.4 s
+    simulated), which broke 0.15 s bounds under load. This records, after the flight stack's
+    update of every tick, each change of the mode, arming, landed state, failsafe, the time and
+    thrust of the latest set-point (and of any ``extra`` reading); the times are the
+    simulation's own, whatever the host's load.
+    """
+
+    def __init__(
+        self, sitl: MavlinkPlant, extra: Mapping[str, Callable[[], object]] | None = None
+    ) -> None:
+        self.sitl = sitl
+        #: More keys: name → a reading taken in the SITL's thread every tick (cheap, hashable).
+        self.extra = dict(extra or {})
+        self._lock = threading.Lock()
+        self._changes: list[tuple[float, str, object]] = []
+        self._last: dict[str, object] = {}
+        installed = threading.Event()
+
+        def install() -> None:
+            sched = sitl.scheduler
+            sched.add("test.timeline", sched.base_rate_hz, self._record)  # after the stack's
+            installed.set()
+
+        sitl.call(install)
+        assert installed.wait(STALL_WALL_S), "the SITL never ran the timeline's install job"
+
+    def _record(self, t_s: float) -> None:
+        stack = self.sitl.stack
+        now = {
+            "mode": stack.mode.name,
+            "armed": stack.armed,
+            "landed_state": stack.landed_state.name,
+            "failsafe": stack.failsafe,
+            # Rounded: t − (t − t_sp) is t_sp only to an ulp, which would read as a change.
+            "setpoint_t_s": round(t_s - stack.setpoint_age_s(t_s), 6),
+            "thrust": None if stack.attitude_cmd is None else stack.attitude_cmd.thrust,
+        }
+        for key, read in self.extra.items():
+            now[key] = read()
+        with self._lock:
+            for key, value in now.items():
+                if self._last.get(key, _UNSET) != value:
+                    self._last[key] = value
+                    self._changes.append((t_s, key, value))
+
+    def first(self, key: str, value: object, after_s: float = -math.inf) -> float | None:
+        """The simulated time ``key`` first became ``value`` after ``after_s`` (None: not yet)."""
+        with self._lock:
+            for t_s, k, v in self._changes:
+                if k == key and v == value and t_s > after_s:
+                    return t_s
+        return None
+
+    def latest(self, key: str) -> object:
+        """The last recorded value of ``key``."""
+        with self._lock:
+            return self._last.get(key)
+
+    def wait(self, key: str, value: object, sim_s: float, after_s: float = -math.inf) -> float:
+        """Wait (``sim_s`` simulated seconds at most) for ``key`` to become ``value`` after
+        ``after_s``; return when it did, on the simulated clock."""
+        assert wait_sim(self.sitl, lambda: self.first(key, value, after_s) is not None, sim_s), (
+            f"{key} never became {value!r} within {sim_s} s simulated: {self.sitl.status().line()}"
+        )
+        t_s = self.first(key, value, after_s)
+        assert t_s is not None
+        return t_s

@@ -21,9 +21,10 @@ from tests.sitl.sitl_support import (
     MAV_CMD_NAV_TAKEOFF,
     PROFILE,
     PX4_AUTO_LAND,
-    SPEED,
     Client,
+    Timeline,
     sitl_session,
+    wait_sim,
     wait_until,
 )
 
@@ -34,24 +35,20 @@ HOVER = PROFILE.hover_throttle
 R = PROFILE.wheels.radius_m
 
 
-def _thrust_now(sitl: MavlinkPlant) -> float | None:
-    cmd = sitl.stack.attitude_cmd
-    return None if cmd is None else cmd.thrust
-
-
 def _sim_wait(sitl: MavlinkPlant, duration_s: float) -> None:
     """Wait ``duration_s`` of simulated time."""
     t_end = sitl.status().t_s + duration_s
-    assert wait_until(lambda: sitl.status().t_s >= t_end, 3.0 * duration_s / SPEED + 2.0)
+    assert wait_sim(sitl, lambda: sitl.status().t_s >= t_end, duration_s + 1.0)
 
 
 def _external_and_armed(sitl: MavlinkPlant, client: Client, autopilot: str, thrust: float) -> None:
     client.start_stream(thrust)
-    assert wait_until(lambda: sitl.status().setpoints >= 3, 2.0)
+    # Generous wall bounds: these wait for "eventually", not for a timing (CI's load).
+    assert wait_until(lambda: sitl.status().setpoints >= 3, 10.0)
     mode = (1, 6) if autopilot == "px4" else (1, AP_GUIDED)
     assert client.command(MAV_CMD_DO_SET_MODE, *mode) == 0
     assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
-    assert wait_until(lambda: sitl.status().armed, 1.0)
+    assert wait_until(lambda: sitl.status().armed, 10.0)
 
 
 def _altitudes(sitl: MavlinkPlant, duration_s: float) -> np.ndarray[Any, np.dtype[np.float64]]:
@@ -78,7 +75,7 @@ def test_level_attitude_at_hover_throttle_keeps_altitude(autopilot: str) -> None
         _external_and_armed(sitl, client, autopilot, 0.0)
         # A little above hover: (0.05 / hover) g = 0.74 m/s² up until 0.3 m off the ground.
         client.thrust = HOVER + 0.05
-        assert wait_until(lambda: sitl.status().p_world_m[2] > R + 0.3, 6.0 / SPEED + 1.0)
+        assert wait_sim(sitl, lambda: sitl.status().p_world_m[2] > R + 0.3, 6.0)
         climbing = _altitudes(sitl, 0.5)
         client.thrust = HOVER
         _sim_wait(sitl, 0.3)
@@ -101,9 +98,11 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_8() -> None:
         assert sitl.status().landed_state == "ON_GROUND"
         client.thrust = 0.7  # (0.7 − 0.5)·2·WPNAV_SPEED_UP 2.5 m/s = 1.0 m/s up
         _sim_wait(sitl, 2.0)
-        z0, t0 = sitl.status().p_world_m[2], sitl.status().t_s
+        # One snapshot for both (two calls straddle however long the test thread waited).
+        s0 = sitl.status()
         _sim_wait(sitl, 1.0)
-        z1, t1 = sitl.status().p_world_m[2], sitl.status().t_s
+        s1 = sitl.status()
+        z0, t0, z1, t1 = s0.p_world_m[2], s0.t_s, s1.p_world_m[2], s1.t_s
         assert (z1 - z0) / (t1 - t0) == pytest.approx(1.0, abs=0.2)
         client.thrust = 0.5
         _sim_wait(sitl, 1.5)
@@ -113,7 +112,7 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_8() -> None:
         client.param_set("GUID_OPTIONS", 8.0, 6)
         _external_and_armed(sitl, client, "ardupilot", 0.5)
         # Throttle 0.5 < hover: it stays on its wheels, but any thrust > 0 clears the landed flag.
-        assert wait_until(lambda: sitl.status().landed_state == "IN_AIR", 1.5 / SPEED + 1.0)
+        assert wait_sim(sitl, lambda: sitl.status().landed_state == "IN_AIR", 1.5)
         _sim_wait(sitl, 1.0)
         assert sitl.status().p_world_m[2] < R + 0.05
         assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 0) == 4  # "flying": FAILED
@@ -121,6 +120,7 @@ def test_ardupilot_thrust_is_a_climb_rate_unless_guid_options_8() -> None:
 
 def test_px4_land_detector_declares_landed_and_disarms_at_low_thrust() -> None:
     with sitl_session("px4") as (sitl, client):
+        timeline = Timeline(sitl)
         _external_and_armed(sitl, client, "px4", 0.2)  # rolling thrust: 30 % of the weight
         _sim_wait(sitl, 2.5)
         # 0.2 ≤ MPC_THR_MIN + 0.3 (hover − MPC_THR_MIN) = 0.283: ground contact; but 0.2 >
@@ -131,61 +131,66 @@ def test_px4_land_detector_declares_landed_and_disarms_at_low_thrust() -> None:
         assert isinstance(stack, Px4Stack)
         assert stack.px4_land_state.ground_contact
         assert not stack.px4_land_state.maybe_landed
+        t_on = sitl.status().t_s
         client.thrust = 0.0
-        # The cut's time is when the autopilot got it (the stream runs at 50 Hz of wall time).
-        assert wait_until(lambda: _thrust_now(sitl) == 0.0, 1.0)
-        assert sitl.stack.attitude_cmd is not None
-        t_cut = sitl.stack.attitude_cmd.t_s
-        assert wait_until(lambda: sitl.status().landed_state == "ON_GROUND", 3.0 / SPEED + 1.0)
-        t_landed = sitl.status().t_s
-        assert wait_until(lambda: not sitl.status().armed, 4.0 / SPEED + 1.0)
-        t_disarmed = sitl.status().t_s
+        # The cut's time is when the autopilot got the first thrust 0 (the stream runs at 50 Hz
+        # of wall time); every time here is the tick the SITL's thread saw it at (Timeline).
+        t_cut = timeline.wait("thrust", 0.0, 2.0, after_s=t_on)
+        t_landed = timeline.wait("landed_state", "ON_GROUND", 3.0, after_s=t_cut)
+        t_disarmed = timeline.wait("armed", False, 4.0, after_s=t_landed)
         # Ground contact already held: two stages of LNDMC_TRIG_TIME / 3 remain (0.667 s, plus
-        # one status poll), then COM_DISARM_LAND 2 s. All three stages would take 1 s.
+        # one land-detector update), then COM_DISARM_LAND 2 s. All three stages would take 1 s.
         assert 0.62 <= t_landed - t_cut <= 0.95
         assert t_disarmed - t_landed == pytest.approx(2.0, abs=0.15)
-        ext = client.wait_for("EXTENDED_SYS_STATE", lambda e: e.landed_state == 1, 2.0)
+        ext = client.wait_for("EXTENDED_SYS_STATE", lambda e: e.landed_state == 1, 10.0)
         assert ext is not None
 
 
 def test_px4_offboard_loss_lands_and_disarms() -> None:
     with sitl_session("px4") as (sitl, client):
+        timeline = Timeline(sitl)
         _external_and_armed(sitl, client, "px4", HOVER + 0.12)
         _sim_wait(sitl, 1.0)
         client.thrust = HOVER - 0.12
         _sim_wait(sitl, 0.8)
         assert sitl.status().p_world_m[2] > R + 0.4
+        t_stop = sitl.status().t_s
         client.stop_stream()
-        t_lost = sitl.status().t_s
-        assert wait_until(lambda: sitl.status().mode == "AUTO.LAND", 3.0), sitl.status().line()
-        t_land = sitl.status().t_s
-        hb = client.wait_for("HEARTBEAT", lambda h: h.custom_mode == PX4_AUTO_LAND, 2.0)
+        t_land = timeline.wait("mode", "AUTO.LAND", 3.0)
+        # Read once LAND is in: no set-point comes after the stop, so this is the stream's last.
+        t_last = timeline.latest("setpoint_t_s")
+        assert isinstance(t_last, float)
+        hb = client.wait_for("HEARTBEAT", lambda h: h.custom_mode == PX4_AUTO_LAND, 10.0)
         assert hb is not None
-        # COM_OF_LOSS_T = 1 s after the last set-point (one stream period, 80 ms, before the stop).
-        assert 0.85 <= t_land - t_lost <= 1.15
+        # OFFBOARD held while the stream ran; LAND COM_OF_LOSS_T = 1 s after the last set-point
+        # (on the SITL's clock: a poll from this thread would add the wait for a core × SPEED).
+        assert t_land > t_stop
+        assert t_land - t_last == pytest.approx(1.0, abs=0.02)
         assert "offboard" in sitl.status().failsafe
-        assert wait_until(lambda: not sitl.status().armed, 12.0 / SPEED + 2.0), sitl.status().line()
+        timeline.wait("armed", False, 12.0, after_s=t_land)
         assert sitl.status().p_world_m[2] < R + 0.03
 
 
 def test_ardupilot_land_mode_disarms_soon_after_touchdown() -> None:
     with sitl_session("ardupilot") as (sitl, client):
+        plant = sitl.plant
+        timeline = Timeline(sitl, {"down": lambda: plant.truth().p_world_m[2] < R + 0.02})
         assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_GUIDED) == 0
         assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
         assert client.command(MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 0.8) == 0
-        assert wait_until(lambda: sitl.status().p_world_m[2] > 0.7, 6.0 / SPEED + 1.0)
+        assert wait_sim(sitl, lambda: sitl.status().p_world_m[2] > 0.7, 6.0)
+        t_up = sitl.status().t_s
         assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_LAND) == 0
-        assert wait_until(lambda: sitl.status().p_world_m[2] < R + 0.02, 6.0 / SPEED + 1.0)
-        t_touch = sitl.status().t_s
-        assert wait_until(lambda: not sitl.status().armed, 4.0 / SPEED + 1.0)
-        assert sitl.status().t_s - t_touch < 2.6  # "lands and disarms within about 2 s"
+        t_touch = timeline.wait("down", True, 6.0, after_s=t_up)
+        t_disarmed = timeline.wait("armed", False, 4.0, after_s=t_touch)
+        assert t_disarmed - t_touch < 2.6  # "lands and disarms within about 2 s"
 
 
 def test_ardupilot_disarm_delay_disarms_a_vehicle_that_never_took_off() -> None:
     with sitl_session("ardupilot") as (sitl, client):
         assert client.command(MAV_CMD_DO_SET_MODE, 1, AP_GUIDED) == 0
+        timeline = Timeline(sitl)
         assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == 0
-        assert wait_until(lambda: sitl.status().armed, 1.0)
-        t_armed = sitl.status().t_s
-        assert wait_until(lambda: not sitl.status().armed, 12.0 / SPEED + 1.0)
-        assert sitl.status().t_s - t_armed == pytest.approx(10.0, abs=0.2)  # DISARM_DELAY
+        t_armed = timeline.wait("armed", True, 2.0)
+        t_disarmed = timeline.wait("armed", False, 12.0, after_s=t_armed)
+        assert t_disarmed - t_armed == pytest.approx(10.0, abs=0.2)  # DISARM_DELAY
