@@ -7,6 +7,7 @@ the same rolling energy (the same pipeline, controller and plant, with MAVLink i
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import subprocess
@@ -23,6 +24,7 @@ from rollocli.config import load_mission, load_profile
 from rollocli.plant import Plant
 from rollocli.recording import TOPIC_BATTERY, TOPIC_EVENTS, read_run
 from rollocli.sitl import MavlinkPlant
+from tests.sitl.sitl_support import Timeline
 
 MISSION = """\
 schema: rollo.mission/1
@@ -147,6 +149,7 @@ def test_kill_9_while_rolling_leaves_px4_disarmed(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": root + os.pathsep + os.environ.get("PYTHONPATH", "")}
     with plant, server:
         server.start()
+        timeline = Timeline(server)
         proc = subprocess.Popen(
             args,
             env=env,
@@ -164,16 +167,22 @@ def test_kill_9_while_rolling_leaves_px4_disarmed(tmp_path: Path) -> None:
             rolled_to = status.p_world_m
             proc.kill()  # SIGKILL: no handler, no finally, no restore
             proc.wait(timeout=10)
-            killed = time.monotonic()
-            while time.monotonic() < killed + 8.0 and server.status().armed:
-                time.sleep(0.02)
-            disarmed_after_s = time.monotonic() - killed
+            t_killed = server.status().t_s  # read after the kill: at or after the last set-point
+            t_armed = timeline.first("armed", True)
+            assert t_armed is not None
+            t_disarmed = timeline.wait("armed", False, 8.0, after_s=t_armed)
+            t_last = timeline.latest("setpoint_t_s")
         finally:
             if proc.poll() is None:
                 proc.kill()
         obl = server.stack.params["COM_OBL_RC_ACT"]
     assert rolled_to[0] > x + 0.05  # it was rolling when killed
-    assert disarmed_after_s < 1.0 + 1.5  # COM_OF_LOSS_T, plus the wall-clock margin under load
+    # On the autopilot's clock (the plant's: under CI's load it runs slower than the wall, and a
+    # wall-clock bound measured the load): COM_OF_LOSS_T (1 s) after the last set-point, so within
+    # a second of the kill (0.1 s for set-points still in the socket when it was read).
+    assert isinstance(t_last, float)
+    assert t_disarmed - t_last == pytest.approx(1.0, abs=0.05)
+    assert t_disarmed - t_killed < 1.0 + 0.1
     assert obl == 7
 
 
@@ -191,8 +200,15 @@ def test_start_here_rolls_the_mission_from_where_the_vehicle_stands(tmp_path: Pa
     log = tmp_path / "here.mcap"
     args = ["fly", str(mission_path), "--connect", f"udpin:127.0.0.1:{port}", "--autopilot"]
     args += ["px4", "--yes", "--json", "--out", str(log), "--param", "COM_OBL_RC_ACT=4"]
+    goal_local = (2.0, 1.0 + 1.6)  # 1.6 m "east" in the mission is 1.6 m north here
+
+    def at_goal() -> bool:  # within the goal's tolerance (0.3 m) of the goal, in the local frame
+        p = plant.truth().p_world_m
+        return bool(math.hypot(p[0] - goal_local[0], p[1] - goal_local[1]) < 0.3)
+
     with plant, server:
         server.start()
+        timeline = Timeline(server, {"at_goal": at_goal})
         result = CliRunner().invoke(cli, args)
         end_local = server.status().p_world_m
     assert result.exit_code == 0, result.output
@@ -200,6 +216,11 @@ def test_start_here_rolls_the_mission_from_where_the_vehicle_stands(tmp_path: Pa
     assert doc["outcome"] == "goal_reached"
     assert doc["frame"]["mode"] == "here"
     assert doc["frame"]["yaw_offset_deg"] == pytest.approx(-90.0, abs=2.0)
-    # 1.6 m "east" in the mission is 1.6 m north here (the goal's tolerance is 0.3 m).
-    assert end_local[0] == pytest.approx(2.0, abs=0.35)
-    assert end_local[1] == pytest.approx(1.0 + 1.6, abs=0.35)
+    # The plant itself (its truth, every tick) came within the goal's tolerance of the goal laid
+    # out from where it stood; it ends there, on the line north, not east of it. How far it rolls
+    # on after the goal is the wall-clock runner's latency plus the 0.5 s level at the rolling
+    # throttle before LAND: 0.35 m past the goal under CI's load (seen 2.95 m), so the end's
+    # north bound allows that stop; where rollo stops is the deterministic sim's to test.
+    assert timeline.first("at_goal", True) is not None, end_local
+    assert end_local[0] == pytest.approx(goal_local[0], abs=0.35)
+    assert goal_local[1] - 0.35 <= end_local[1] <= goal_local[1] + 0.7

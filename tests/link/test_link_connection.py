@@ -30,7 +30,8 @@ from tests.link.fake_autopilot import FakeAutopilot, free_udp_port
 Factory = Callable[..., FakeAutopilot]
 
 
-def wait_for(predicate: Callable[[], bool], timeout_s: float = 2.0) -> bool:
+def wait_for(predicate: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+    """Poll for an "eventually" (a timing is asserted apart): the bound is for CI's load only."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         if predicate():
@@ -135,16 +136,36 @@ def test_streams_are_requested(fake_factory: Factory, links: list[Link]) -> None
     assert px4.intervals[obstacle_distance] == pytest.approx(1e6 / 10.0)
 
 
+def _within_boot_time(fake: FakeAutopilot, link: Link, tol_s: float) -> bool:
+    """Whether the link's time is the fake's boot time within ``tol_s``, bracketed by two reads
+    of the fake's clock (a test thread preempted between two reads measured the load). Retried
+    for a second: one telemetry sample received late under load skews the estimate for a while;
+    a link on a wrong clock is never within it."""
+
+    def once() -> bool:
+        before = fake.boot_ms() / 1000.0
+        t_s = link.time_s()
+        after = (fake.boot_ms() + 1) / 1000.0  # boot_ms truncates to the millisecond
+        return before - tol_s <= t_s <= after + tol_s
+
+    return wait_for(once, timeout_s=1.0)
+
+
 def test_time_is_the_autopilot_boot_time_by_timesync(
     fake_factory: Factory, links: list[Link]
 ) -> None:
     fake = fake_factory(boot_offset_s=123.0)
     link = connect(fake, links)
     assert wait_for(lambda: link.clock_synced)
-    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.03)
-    est = link.estimate()
-    assert est is not None
-    assert link.time_s() - est.t_s == pytest.approx(0.0, abs=0.05)  # same clock, fresh sample
+    assert _within_boot_time(fake, link, 0.03)
+
+    def fresh_on_the_same_clock() -> bool:
+        est = link.estimate()
+        return est is not None and abs(link.time_s() - est.t_s) < 0.05
+
+    # Eventually a sample less than 50 ms old (one may wait longer for a core, under load); a
+    # sample on another clock (the 123 s boot offset) never is.
+    assert wait_for(fresh_on_the_same_clock)
 
 
 def test_time_without_timesync_comes_from_the_telemetry(
@@ -154,7 +175,7 @@ def test_time_without_timesync_comes_from_the_telemetry(
     link = connect(fake, links)
     time.sleep(0.1)
     assert not link.clock_synced
-    assert link.time_s() == pytest.approx(fake.boot_ms() / 1000.0, abs=0.04)
+    assert _within_boot_time(fake, link, 0.04)
 
 
 def test_telemetry_is_decoded_into_rollo_frames(fake_factory: Factory, links: list[Link]) -> None:

@@ -219,7 +219,9 @@ def test_a_geofence_hold_is_judged_in_the_mission_frame_and_sent_in_the_local_on
             session.send_attitude_target(flying)
             time.sleep(0.02)
         assert session.supervisor.phase.value == "holding"
-        time.sleep(0.1)
+        end = time.monotonic() + 5.0  # until the fake's thread has read it (a core, under load)
+        while not fake.of_type("SET_POSITION_TARGET_LOCAL_NED") and time.monotonic() < end:
+            time.sleep(0.02)
         holds = fake.of_type("SET_POSITION_TARGET_LOCAL_NED")
         assert holds
         m = holds[-1].msg

@@ -38,7 +38,8 @@ TARGET = AttitudeTarget(0.0, (0.0, 0.0, 0.70710678, 0.70710678), 0.5, profile=Co
 pytestmark = pytest.mark.slow
 
 
-def wait_for(predicate: Callable[[], bool], timeout_s: float = 3.0) -> bool:
+def wait_for(predicate: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+    """Poll for an "eventually" (a timing is asserted apart): the bound is for CI's load only."""
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
         if predicate():

@@ -119,8 +119,12 @@ class Client:
                 return msg
         return None
 
-    def command(self, command: int, *params: float, timeout_s: float = 2.0) -> int | None:
-        """Send COMMAND_LONG and return the ACK's result (None: no ACK)."""
+    def command(self, command: int, *params: float, timeout_s: float = 10.0) -> int | None:
+        """Send COMMAND_LONG and return the ACK's result (None: no ACK).
+
+        The waits here (ACK, PARAM_VALUE echo, first HEARTBEAT) are for "eventually", not timings:
+        their bounds are generous for CI's loaded 2 cores and cost nothing when the reply comes.
+        """
         p = [*params, *([0.0] * (7 - len(params)))]
         self.send(lambda m: m.command_long_encode(1, 1, command, 0, *p))
         ack = self.wait_for("COMMAND_ACK", lambda a: a.command == command, timeout_s)
@@ -129,7 +133,7 @@ class Client:
     def param_set(self, name: str, value: float, kind: int) -> Any:
         """PARAM_SET and return the PARAM_VALUE echo."""
         self.send(lambda m: m.param_set_encode(1, 1, name.encode(), value, kind))
-        return self.wait_for("PARAM_VALUE", lambda p: p.param_id == name, 2.0)
+        return self.wait_for("PARAM_VALUE", lambda p: p.param_id == name, 10.0)
 
     # --- a set-point stream at 50 Hz wall -----------------------------------------------
     def start_stream(self, thrust: float) -> None:
@@ -166,7 +170,7 @@ def sitl_session(autopilot: str, **kwargs: Any) -> Iterator[tuple[MavlinkPlant, 
     plant, sitl = serve(plant_kw, url=f"udpout:127.0.0.1:{port}", autopilot=autopilot, **kwargs)
     try:
         sitl.start()
-        assert client.recv("HEARTBEAT", 3.0) is not None, "the SITL sent no heartbeat"
+        assert client.recv("HEARTBEAT", 10.0) is not None, "the SITL sent no heartbeat"
         yield sitl, client
     finally:
         client.close()
@@ -262,10 +266,13 @@ class Timeline:
                     self._changes.append((t_s, key, value))
 
     def first(self, key: str, value: object, after_s: float = -math.inf) -> float | None:
-        """The simulated time ``key`` first became ``value`` after ``after_s`` (None: not yet)."""
+        """The simulated time ``key`` first became ``value``, at or after ``after_s`` (or None).
+
+        At: a status read shows the time of the tick about to run, and a set-point received
+        then is stamped, and recorded, at that very tick."""
         with self._lock:
             for t_s, k, v in self._changes:
-                if k == key and v == value and t_s > after_s:
+                if k == key and v == value and t_s >= after_s:
                     return t_s
         return None
 

@@ -98,12 +98,12 @@ def test_px4_arming_denied_without_rc_and_offboard_needs_a_stream() -> None:
         # No set-point yet: OFFBOARD is refused (PX4 offboardCheck: nothing fresh).
         assert client.command(MAV_CMD_DO_SET_MODE, 1, 6) == TEMPORARILY_REJECTED
         client.start_stream(0.0)
-        assert wait_until(lambda: sitl.status().setpoints >= 5, 2.0)
+        assert wait_until(lambda: sitl.status().setpoints >= 5, 10.0)
         assert client.command(MAV_CMD_DO_SET_MODE, 1, 6) == ACCEPTED
         hb = client.wait_for("HEARTBEAT", lambda h: h.custom_mode == 6 << 16, 2.0)
         assert hb is not None
         assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 1) == ACCEPTED
-        assert wait_until(lambda: sitl.status().armed, 1.0)
+        assert wait_until(lambda: sitl.status().armed, 10.0)
         # A normal disarm on the ground is accepted.
         assert client.command(MAV_CMD_COMPONENT_ARM_DISARM, 0) == ACCEPTED
 
@@ -114,7 +114,7 @@ def test_set_mode_message_is_acknowledged_like_each_autopilot() -> None:
         ack = client.recv("COMMAND_ACK", 2.0)
         assert ack is not None
         assert (ack.command, ack.result) == (11, ACCEPTED)  # ArduPilot acks with the msg id
-        assert wait_until(lambda: sitl.status().mode == "GUIDED", 1.0)
+        assert wait_until(lambda: sitl.status().mode == "GUIDED", 10.0)
 
 
 def test_parameters_read_set_and_encoded_as_each_autopilot_does() -> None:
