@@ -60,8 +60,11 @@ CONNECT = {"px4": "udpin:127.0.0.1:14540", "ardupilot": "tcp:127.0.0.1:5760"}
 FLY_PARAMS = {
     "px4": [
         "COM_OBL_RC_ACT=4",  # offboard lost: land
-        "COM_DISARM_LAND=-1",  # rolling is not landed
-        "COM_DISARM_PRFLT=-1",
+        # The pre-flight's advice: > 0. rollo itself sets COM_DISARM_LAND/PRFLT -1 only while
+        # rolling (link/safety.py) and restores these; a -1 here would be the "user's" value
+        # put back in the air, leaving PX4 armed on the ground after a landing rollo did not
+        # finish. 2 s is PX4's default; COM_DISARM_PRFLT keeps PX4's (any value is fine).
+        "COM_DISARM_LAND=2",
         "COM_RC_IN_MODE=4",  # no RC transmitter in SITL
         "NAV_RCL_ACT=0",
         "NAV_DLL_ACT=0",

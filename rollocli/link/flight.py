@@ -75,6 +75,10 @@ _REASONS = {
     Failsafe.PILOT_TAKEOVER: "pilot_took_over",
     Failsafe.BATTERY_LOW: "battery_low",
     Failsafe.LOCALIZATION_LOST: "localization_lost",
+    # The autopilot ended the flight (its crash check, a failsafe whose action is Disarm, a
+    # kill switch): like the other failsafes exit 1. Not ``collision`` (3): rollo does not know
+    # that it hit something; the autopilot's STATUSTEXT, in the warning, says why.
+    Failsafe.AUTOPILOT_DISARMED: "autopilot_disarmed",
 }
 
 
@@ -328,6 +332,10 @@ def fly_mission(
                     f"rollo stopped with the vehicle still armed in {status.mode_name} "
                     f"({supervisor.phase.value}): the autopilot has it now; watch it land"
                 )
+        if supervisor.autopilot_disarm is not None:
+            # The one line an operator must see (the CLI prints it on stderr).
+            detail = supervisor.autopilot_disarm.removeprefix(Failsafe.AUTOPILOT_DISARMED.value)
+            warning = "the autopilot disarmed the vehicle" + detail
         if unrestored:
             left = " ".join(f"--param {n}={user_values[n]:g}" for n in unrestored)
             warning = (warning + "; " if warning else "") + (

@@ -269,7 +269,8 @@ class FlightSession(ForwardedReadings):
     def _execute(self, t_s: float, d: Decision) -> None:
         link = self.link
         if d.failsafe is not None:
-            self._event("failsafe", f"{d.failsafe.value}: {d.phase.value}", t_s)
+            detail = f" ({d.text})" if d.text and d.text != d.failsafe.value else ""
+            self._event("failsafe", f"{d.failsafe.value}: {d.phase.value}{detail}", t_s)
         if d.phase is not self._phase_logged:
             self._event("supervisor", f"phase {d.phase.value}", t_s)
             self._phase_logged = d.phase

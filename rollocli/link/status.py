@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rollocli.mavlink.vocabulary import Autopilot, LandedState
@@ -26,6 +27,11 @@ class LinkStatus:
         in_rollo_mode: in PX4 OFFBOARD / ArduPilot GUIDED.
         in_land_mode: in PX4 AUTO.LAND / ArduPilot LAND.
         landed_state: EXTENDED_SYS_STATE landed_state (UNDEFINED if not streamed).
+        disarmed_heartbeats: how many of the autopilot's HEARTBEATs in a row, up to the latest,
+            had no armed flag (0 when the latest was armed): one is not proof of a disarm (a
+            stale or reordered packet), two in a row are (the supervisor's rule).
+        last_text: the autopilot's latest STATUSTEXT ("" before the first), e.g. ArduCopter's
+            ``Crash: Disarming: AngErr=52>30``, and ``last_text_age_s`` since it arrived.
     """
 
     t_s: float
@@ -38,3 +44,6 @@ class LinkStatus:
     in_rollo_mode: bool
     in_land_mode: bool
     landed_state: LandedState
+    disarmed_heartbeats: int = 0
+    last_text: str = ""
+    last_text_age_s: float = math.inf

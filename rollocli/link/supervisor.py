@@ -14,6 +14,7 @@ dead link does nothing); the pre-flight check refuses to arm unless it lands or 
                         │  ├─(rolling) finish/Ctrl-C/failsafe▶ LEVELING ──level_s──▶ LANDING
                         │  ├─geofence/battery/localization─▶ HOLDING ──hold_s──▶ LANDING
                         │  ├─telemetry silent > 1 s───────▶ LINK_LOST ──link back──▶ LANDING
+                        │  ├─disarmed by the autopilot (ACTIVE/HOLDING/LEVELING)─▶ DONE
                         │  └─mode changed by the pilot────▶ PILOT (hands off, for good)
                         LANDING/DISARMING ──Ctrl-C──▶ LEFT (rollo stops; LAND goes on)
                         any ──second Ctrl-C on the ground, or Ctrl-\\ (SIGQUIT) anywhere──▶ KILLED
@@ -30,6 +31,19 @@ an operator pressing Ctrl-C again because the landing seems slow is not asking t
 vehicle (two Ctrl-C 0.16 s apart dropped one from 0.6 m; a 1 s gap is no better evidence). It
 makes rollo leave instead (LEFT: the autopilot's LAND goes on, rollo's parameters restored). The
 deliberate kill in the air is another key: Ctrl-\\ (SIGQUIT), :meth:`Supervisor.kill`.
+
+Disarmed by the autopilot: ArduCopter's crash check (``Crash: Disarming: AngErr=52>30``), a PX4
+failsafe whose action is Disarm, a kill switch or another ground station can disarm the vehicle
+while rollo flies it; the mode often stays OFFBOARD/GUIDED, so nothing else changes. Seen on
+ArduCopter SITL: rollo streamed set-points to the disarmed vehicle for 180 s, to its time limit.
+While rollo's own phases expect the motors on (ACTIVE: rolling, taking off, flying; HOLDING;
+LEVELING), ``disarm_heartbeats`` (2) consecutive disarmed HEARTBEATs end the flight at once:
+DONE, nothing more sent (no LAND, no disarm: there is nothing to land), the autopilot's latest
+STATUSTEXT in the text. Two, not one: a single stale or reordered HEARTBEAT must not drop a
+flight; at the autopilots' 1 Hz the second comes about a second after the first. The disarms
+rollo expects are not this: DISARMING is its own command; in LANDING the autopilot's LAND
+disarming on touchdown is the normal end, and after the fact a crash there is not told apart
+(both autopilots report ON_GROUND once disarmed).
 """
 
 from __future__ import annotations
@@ -79,6 +93,7 @@ class Failsafe(enum.Enum):
     GEOFENCE = "geofence breach"
     BATTERY_LOW = "battery below reserve"
     LOCALIZATION_LOST = "localization lost while flying"
+    AUTOPILOT_DISARMED = "disarmed by the autopilot in flight"
 
 
 class Action(enum.Enum):
@@ -112,6 +127,8 @@ class SupervisorConfig:
         level_s: how long a level attitude is held after rolling before LAND.
         dry_run: shadow mode: the autopilot's mode and arming are not rollo's, so they are not
             watched.
+        disarm_heartbeats: consecutive disarmed HEARTBEATs that prove a disarm by the autopilot
+            in an armed phase (see the module).
     """
 
     telemetry_timeout_s: float = 1.0
@@ -125,6 +142,7 @@ class SupervisorConfig:
     command_retry_s: float = 1.0
     dry_run: bool = False
     level_s: float = 0.5
+    disarm_heartbeats: int = 2
 
 
 @dataclass(frozen=True)
@@ -181,6 +199,7 @@ class _State:
     last_rolling: AttitudeTarget | None = None
     level: AttitudeTarget | None = None
     land_reason: Failsafe | None = None
+    autopilot_disarm: str | None = None
     history: list[tuple[float, Phase, str]] = field(default_factory=list)
 
 
@@ -206,6 +225,11 @@ class Supervisor:
     def reason(self) -> Failsafe | None:
         """Why ACTIVE was left (None while it was not)."""
         return self._s.reason
+
+    @property
+    def autopilot_disarm(self) -> str | None:
+        """The line on the autopilot's unexpected disarm, if it ended the flight (else None)."""
+        return self._s.autopilot_disarm
 
     @property
     def history(self) -> list[tuple[float, Phase, str]]:
@@ -300,6 +324,9 @@ class Supervisor:
                 return Decision(Phase.LINK_LOST, Action.NONE)
             self._go(t_s, Phase.LANDING, "telemetry back: landing, never resuming")
 
+        if self._disarmed_by_autopilot(status):
+            return self._end_disarmed(t_s, status)
+
         if pending is Failsafe.MISSION_END and s.phase is Phase.HOLDING:
             pending = None  # the mission ended because of the hold: the hold lands by itself
         if pending is not None and s.phase is Phase.LEVELING:
@@ -332,6 +359,31 @@ class Supervisor:
         return Decision(s.phase, Action.NONE)
 
     # ------------------------------------------------------------------ phases
+
+    def _disarmed_by_autopilot(self, status: LinkStatus) -> bool:
+        """An armed phase of rollo's, and the autopilot's HEARTBEATs say disarmed (see the
+        module: two in a row)."""
+        armed_phase = self._s.phase in (Phase.ACTIVE, Phase.HOLDING, Phase.LEVELING)
+        proof = status.disarmed_heartbeats >= self.config.disarm_heartbeats
+        return armed_phase and proof and not status.armed and not self.config.dry_run
+
+    def _end_disarmed(self, t_s: float, status: LinkStatus) -> Decision:
+        s = self._s
+        if s.phase is Phase.ACTIVE:
+            where = "rolling" if s.last_rolling is not None else "flying"
+        else:
+            where = {Phase.HOLDING: "holding", Phase.LEVELING: "leveling to land"}[s.phase]
+        said = "no message from the autopilot"
+        if status.last_text:
+            said = f"its last message ({status.last_text_age_s:.1f} s before): {status.last_text!r}"
+        why = Failsafe.AUTOPILOT_DISARMED
+        text = (
+            f"{why.value} while {where} ({status.disarmed_heartbeats} disarmed heartbeats, "
+            f"{status.mode_name}); {said}; rollo stopped sending set-points"
+        )
+        s.autopilot_disarm = text
+        self._go(t_s, Phase.DONE, text, why)
+        return Decision(Phase.DONE, Action.NONE, failsafe=why, text=text)
 
     def _on_ground(self, status: LinkStatus) -> bool:
         """Whether a force disarm is safe: on the ground, disarmed, or the wheels down (the last

@@ -69,12 +69,21 @@ class Telemetry:
         self.point_cloud_source = point_cloud_source
         self._ranges: dict[int, Stamped] = {}
         self._seq = 0
+        self._disarmed_heartbeats = 0
         connection.subscribe("DISTANCE_SENSOR", self._on_range)
+        connection.subscribe("HEARTBEAT", self._on_heartbeat)
         for kind in _POSE_KINDS:
             connection.subscribe(kind, self._on_pose)
 
     def _on_range(self, msg: Any, rx_s: float) -> None:
         self._ranges[msg.orientation] = Stamped(msg, rx_s)
+
+    def _on_heartbeat(self, msg: Any, rx_s: float) -> None:
+        del rx_s
+        if msg.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED:
+            self._disarmed_heartbeats = 0
+        else:
+            self._disarmed_heartbeats += 1
 
     def _on_pose(self, msg: Any, rx_s: float) -> None:
         del msg, rx_s
@@ -250,6 +259,7 @@ class Telemetry:
             with contextlib.suppress(ValueError):
                 landed = LandedState(int(ext.msg.landed_state))
         telemetry_age_s, heartbeat_age_s = self._c.ages_s()
+        text = self._c.get("STATUSTEXT")
         return LinkStatus(
             t_s=self._clock.time_s(),
             autopilot=autopilot,
@@ -261,6 +271,9 @@ class Telemetry:
             in_rollo_mode=hb is not None and in_mode(autopilot, custom_mode, FlightMode.ROLLO),
             in_land_mode=hb is not None and in_mode(autopilot, custom_mode, FlightMode.LAND),
             landed_state=landed,
+            disarmed_heartbeats=self._disarmed_heartbeats,
+            last_text="" if text is None else str(text.msg.text).rstrip("\x00"),
+            last_text_age_s=math.inf if text is None else self._c.clock() - text.rx_s,
         )
 
     def wait_telemetry(self, after_seq: int, timeout_s: float) -> int:
