@@ -9,6 +9,7 @@ pipeline only *requests* a take-off or landing through the set-point's mode.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from rollocli.planning import (
     EnergyModel,
     GlobalPlannerOptions,
     HybridPath,
+    LocalGoal,
     LocalPlan,
     LocalPlanner,
     LocalPlannerOptions,
@@ -74,6 +76,24 @@ SUPPORT_STEP_M = 0.15
 
 #: The paper's speed for both modes (its power Table and its energy experiments).
 NOMINAL_SPEED_M_S = 0.3
+#: On an arc the follower slows no faster than this (m/s²): the rolling law's thrust follows the
+#: braking its velocity loop asks (a sudden slow-down asks the full rolling thrust for a moment).
+ARC_SLOWING_M_S2 = 0.5
+
+#: The rolling follower pursues the global path this far ahead where the arc is clear (m).
+PATH_CARROT_M = 0.8
+#: ... within this distance of a waypoint (m), the carrot is WAYPOINT_CARROT_M.
+WAYPOINT_CARROT_ZONE_M = 1.0
+WAYPOINT_CARROT_M = 0.45
+
+#: A rounded corner passes its waypoint at most this share of the mission's tolerance away.
+WAYPOINT_MISS = 0.6
+#: The radius a corner at a waypoint is rounded with at most (m): both wheels roll forwards.
+FILLET_RADIUS_M = 0.5
+
+#: A rolling leg this short (m) is planned on through its goal to the next one.
+THROUGH_WAYPOINT_M = 3.0
+
 #: Horizontal speed of a hybrid run's hops over obstacles.
 HOP_SPEED_M_S = 0.6
 
@@ -283,6 +303,59 @@ def estimate_mission(
     )
 
 
+def _fillet(
+    pts: NDArray[np.float64], w: int, goal_m: NDArray[np.float64], tolerance_m: float
+) -> NDArray[np.float64]:
+    """The course ``pts`` with its corner at the waypoint ``pts[w]`` rounded by a circular arc.
+
+    The corner is the mission's goal itself (the lattice node is a few cm off it; a node
+    farther than a quarter of the tolerance is left alone). The arc is tangent to the legs
+    from 0.6 m before and after the goal, of the largest radius up to :data:`FILLET_RADIUS_M`
+    that passes the goal within :data:`WAYPOINT_MISS` of the mission's tolerance (a right
+    angle: 0.41 R from the corner), so pursuing the rounded course still reaches the goal.
+    Corners sharper than 120°, legs too short for the arc's tangents, or room for no arc of the
+    follower's least radius are left as they are (returned unchanged, the same object: the
+    follower then turns those on the spot).
+    """
+    if w < 1 or w + 1 >= len(pts):
+        return pts
+    corner = np.asarray(goal_m, dtype=float)[:2]
+    if float(np.hypot(*(corner - pts[w, :2]))) > 0.25 * tolerance_m:
+        return pts
+    before, after = pts[max(w - 3, 0)], pts[min(w + 3, len(pts) - 1)]
+    a_vec, b_vec = corner - before[:2], after[:2] - corner
+    la, lb = float(np.hypot(*a_vec)), float(np.hypot(*b_vec))
+    if la < 1e-6 or lb < 1e-6:
+        return pts
+    ua, ub = a_vec / la, b_vec / lb
+    theta = math.acos(max(-1.0, min(1.0, float(ua @ ub))))
+    if theta < math.radians(20.0) or theta > math.radians(120.0):
+        return pts
+    cut = 1.0 / math.cos(theta / 2.0) - 1.0  # the arc's distance to the corner per metre of R
+    radius = min(FILLET_RADIUS_M, WAYPOINT_MISS * tolerance_m / cut)
+    tangent = radius * math.tan(theta / 2.0)
+    if radius < ArcFollowing().min_radius_m or tangent > min(la, lb):
+        return pts
+    start = corner - tangent * ua
+    normal = np.array([-ua[1], ua[0]]) * (1.0 if ua[0] * ub[1] - ua[1] * ub[0] > 0 else -1.0)
+    centre = start + radius * normal
+    a0 = math.atan2(*(start - centre)[::-1])
+    sweep = theta if normal @ np.array([-ua[1], ua[0]]) > 0 else -theta
+    n = max(int(radius * theta / 0.1), 2)
+    ang = a0 + np.linspace(0.0, sweep, n + 1)
+    arc = np.column_stack(
+        [
+            centre[0] + radius * np.cos(ang),
+            centre[1] + radius * np.sin(ang),
+            np.full(n + 1, pts[w, 2]),
+        ]
+    )
+    # Keep the nodes before the arc's start and after its end (along each leg).
+    keep_in = [q for q in pts[:w] if float((corner - q[:2]) @ ua) > tangent]
+    keep_out = [q for q in pts[w + 1 :] if float((q[:2] - corner) @ ub) > tangent]
+    return np.vstack([*keep_in, arc, *keep_out]) if keep_in or keep_out else arc
+
+
 def _axle_points(stretch: NDArray[np.float64], profile: Profile) -> NDArray[np.float64]:
     """(K, 3) axle-height points over a stretch's (K, 2) floor positions."""
     z = np.full((len(stretch), 1), profile.wheels.radius_m)
@@ -354,6 +427,9 @@ class Autonomy:
         self._last_drawn_s = -math.inf
         self._fly_only = mission.mobility is Mobility.FLY_ONLY
         self._takeoff_votes = 0
+        self._waypoint_node = 0
+        self._roll_speed_m_s = 0.0
+        self._transition_ahead = False
 
     # --- scheduling -------------------------------------------------------------------------
 
@@ -464,6 +540,7 @@ class Autonomy:
             return
         self._no_path_since_s = None
         asks = mode is Mode.ROLLING and path.takeoffs > 0
+        path = self._through_waypoint(view, path)
         self._takeoff_votes = self._takeoff_votes + 1 if asks else 0
         self.progress.path = path
         self.progress.path_index = 0
@@ -476,6 +553,53 @@ class Autonomy:
         self.progress.replans += 1
         if self.recorder is not None:
             _record_path(self.recorder, t_s, path)
+
+    def _through_waypoint(self, view: MapView, path: HybridPath) -> HybridPath:
+        """The path on through the goal to the next one, when the goal is a rolling waypoint.
+
+        A mission's intermediate goals are corners to pass, not places to stop: planned to the
+        goal only, the vehicle brakes there and starts the next leg 60-180° off its heading,
+        which the follower can only turn on the spot, the most expensive thing rolling does
+        (a Coulomb yaw moment of the wheels' resistance held with most of the rolling thrust,
+        :mod:`rollocli.power.turns`). Joined to the next leg within
+        :data:`THROUGH_WAYPOINT_M` of the goal, the local goal runs round the corner and the
+        follower rolls it as an arc. The goal still counts as reached only within the mission's
+        tolerance; the join is for rolling legs only (a flown corner costs hover time either
+        way, and the flying follower does not arc).
+        """
+        self._waypoint_node = len(path.nodes) - 1
+        i = self.progress.goal_index
+        if (
+            i + 1 >= len(self.goals)
+            or not path.nodes
+            or path.nodes[-1][3] is not Mode.ROLLING
+            or any(n[3] is not Mode.ROLLING for n in path.nodes)
+            or self._fly_only
+            or path.length_m > THROUGH_WAYPOINT_M
+        ):
+            return path
+        end = np.array(path.nodes[-1][:3])
+        try:
+            nxt = plan(
+                view,
+                end,
+                Mode.ROLLING,
+                self.goals[i + 1],
+                self.profile,
+                options=_planner_options(self.mission, self.profile),
+            )
+        except NoPathError:
+            return path
+        if not nxt.nodes or any(n[3] is not Mode.ROLLING for n in nxt.nodes):
+            return path  # a hop or a transition next: stop at the goal as before
+        return dataclasses.replace(
+            path,
+            nodes=[*path.nodes, *nxt.nodes[1:]],
+            length_m=path.length_m + nxt.length_m,
+            rolling_distance_m=path.rolling_distance_m + nxt.rolling_distance_m,
+            estimated_energy_j=path.estimated_energy_j + nxt.estimated_energy_j,
+            estimated_time_s=path.estimated_time_s + nxt.estimated_time_s,
+        )
 
     # --- local planning ---------------------------------------------------------------------
 
@@ -498,19 +622,31 @@ class Autonomy:
         flat = np.linalg.norm(goal[:2] - p[:2])
         if flat < self.mission.tolerance_m and mode in (Mode.ROLLING, Mode.FLYING):
             self._event(t_s, f"goal {self.progress.goal_index} reached")
+            through = mode is Mode.ROLLING and self._waypoint_node < len(path.nodes) - 1
             self.progress.goal_index += 1
             self.progress.path = None
-            self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)
             if self.goal_m is None:
                 self.outcome = Outcome.GOAL_REACHED
                 self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)
-            else:
-                self.global_step(t_s)
-            return
+                return
+            if not through:
+                self._setpoint = MotionSetpoint.hold(t_s, p, mode, yaw_rad=yaw)
+            self.global_step(t_s)
+            # Through a rolling waypoint the motion goes on (the set-point is not a hold): the
+            # new leg is followed from this very cycle.
+            path = self.progress.path
+            if not through or path is None:
+                return
         i = nearest_node_index(path, p, self.progress.path_index)
         self.progress.path_index = i
         lg = local_goal(path, p, self.options.nodes_ahead, i)
+        w = self._waypoint_node
+        if w < len(path.nodes) - 1 and i + self.options.nodes_ahead > w:
+            # A path joined through the goal: the local goal stops at the goal until it is
+            # reached (the primitives would cut the corner past it, or leave it behind).
+            lg = LocalGoal(np.array(path.nodes[w][:3]), path.nodes[w][3], False)
         self.progress.local_goal_m = lg.point_m
+        self._transition_ahead = lg.mode_change_ahead
         plan_mode = mode if mode in (Mode.ROLLING, Mode.FLYING) else self.progress.wanted_mode
         wanted = plan_mode
         near = (
@@ -620,22 +756,102 @@ class Autonomy:
                 float(lp.min_distance_m[lp.best])
                 >= self.envelope.rolling_radius_m + ARC_CLEARANCE_M
             )
-            return rolling_follow(
+            heading = yaw_rad if yaw_rad is not None else math.atan2(u[1], u[0])
+            course, arc = lp.query_m[lp.best], ArcFollowing() if clear else None
+            # The global path's own course (checked on the map in _path_ahead) is pursued
+            # wherever the chosen primitive is free, also where it passes a wall closer than the
+            # arc margin: the primitives' ends jump from one cycle to the next, the path does not.
+            free = float(lp.min_distance_m[lp.best]) >= self.envelope.rolling_radius_m
+            ahead = self._path_ahead(p, heading) if free else None
+            if ahead is not None:
+                course, arc = ahead, ArcFollowing(carrot_m=self._carrot_m(p))
+            kp = self.profile.controller.rolling.position.kp
+            slowest = self._roll_speed_m_s - ARC_SLOWING_M_S2 / self.options.local_rate_hz
+            sp = rolling_follow(
                 t_s,
                 p,
-                yaw_rad if yaw_rad is not None else math.atan2(u[1], u[0]),
+                heading,
                 end,
                 goal_m,
                 self._rolling_speed_here(options.rolling_speed_m_s),
-                self.profile.controller.rolling.position.kp,
-                course_m=lp.query_m[lp.best],
-                arc=ArcFollowing() if clear else None,
+                kp,
+                course_m=course,
+                arc=arc,
                 stop_m=to_goal if self._local_goal_is_end() else None,
                 mode=mode,
+                # Gradual slowing on arcs, not into a take-off (the follower's own slowing
+                # there is what stops it at the take-off spot).
+                min_speed_m_s=0.0 if self._transition_ahead else slowest,
             )
+            moving = sp.yaw_rad is None
+            self._roll_speed_m_s = (
+                kp * float(np.linalg.norm(sp.p_world_m[:2] - p[:2])) if moving else 0.0
+            )
+            return sp
         speed = options.flying_speed_m_s * min(1.0, to_goal / 0.5)
         yaw = math.atan2(u[1], u[0]) if math.hypot(u[0], u[1]) > 0.3 else None
         return MotionSetpoint(t_s, p, speed * u, np.zeros(3), yaw, None, False, mode)
+
+    def _path_ahead(self, p: NDArray[np.float64], yaw_rad: float) -> NDArray[np.float64] | None:
+        """The global path's rolling nodes ahead, as a course to pursue, when its arc is clear.
+
+        Pure pursuit of a point :data:`PATH_CARROT_M` ahead *on the global path* starts a corner's
+        arc that far before the corner (radius ≈ 0.5 m on a right angle), where the primitives,
+        which end at the local goal 0.6 m ahead, see the corner only once it is too late for an
+        arc and the follower stops to turn on the spot. The arc from the vehicle to that point
+        (the circle tangent to its heading) must clear the rolling radius by
+        :data:`ARC_CLEARANCE_M` on the accumulated map, and the path must roll that far; else
+        None (the primitive's course is pursued, as before).
+        """
+        path, view = self.progress.path, self._view
+        if path is None or view is None:
+            return None
+        i = self.progress.path_index
+        if i >= self._waypoint_node and self._waypoint_node < len(path.nodes) - 1:
+            return None  # past the goal without reaching it: back to it on the primitives
+        nodes = path.nodes[i : i + int(2.0 * PATH_CARROT_M / 0.2) + 2]
+        if not nodes or any(n[3] is not Mode.ROLLING for n in nodes):
+            return None
+        pts = np.array([n[:3] for n in nodes], dtype=float)
+        w = self._waypoint_node - i
+        goal = self.goal_m
+        rounded = pts
+        if 0 <= w < len(pts) - 1 and goal is not None:
+            rounded = _fillet(pts, w, goal, self.mission.tolerance_m)
+        carrot = self._carrot_m(p)
+        far = np.linalg.norm(rounded[:, :2] - p[:2], axis=1) >= carrot
+        if not far.any():
+            return None
+        k = int(np.argmax(far))
+        pts = rounded
+        target = pts[k]
+        d = target[:2] - p[:2]
+        dist = float(np.hypot(d[0], d[1]))
+        e = math.atan2(d[1], d[0]) - yaw_rad
+        e = math.atan2(math.sin(e), math.cos(e))
+        kappa = 2.0 * math.sin(e) / dist
+        # Points on the pursuit arc (the circle tangent to the heading through the target).
+        sweep = 2.0 * abs(e)
+        length = dist if abs(kappa) < 1e-6 else sweep / abs(kappa)
+        s_m = np.linspace(0.0, length, 6)[1:]
+        if abs(kappa) < 1e-6:
+            lx, ly = s_m, np.zeros_like(s_m)
+        else:
+            lx, ly = np.sin(kappa * s_m) / kappa, (1.0 - np.cos(kappa * s_m)) / kappa
+        c, sn = math.cos(yaw_rad), math.sin(yaw_rad)
+        arc = np.column_stack([p[0] + c * lx - sn * ly, p[1] + sn * lx + c * ly, np.full(5, p[2])])
+        need = self.envelope.rolling_radius_m + ARC_CLEARANCE_M
+        if float(np.min(view.distance_at(np.vstack([arc, pts[: k + 1]])))) < need:
+            return None
+        return pts[: k + 1]
+
+    def _carrot_m(self, p: NDArray[np.float64]) -> float:
+        """How far ahead on the path the follower pursues: :data:`PATH_CARROT_M`, shorter near
+        a rounded waypoint (a long carrot cuts inside the rounding by about L²/8R)."""
+        goal = self.goal_m
+        if goal is not None and float(np.hypot(*(goal[:2] - p[:2]))) < WAYPOINT_CARROT_ZONE_M:
+            return WAYPOINT_CARROT_M
+        return PATH_CARROT_M
 
     def _rolling_speed_here(self, default_m_s: float) -> float:
         """The planned speed at the path node the vehicle is at (planning/speed.py)."""

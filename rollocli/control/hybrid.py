@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Literal
 
@@ -13,6 +14,7 @@ from rollocli.control.modes import ModeManager
 from rollocli.control.rolling import RollingController, RollingTerms
 from rollocli.control.setpoint import MotionSetpoint
 from rollocli.geometry import yaw_from_quat_xyzw
+from rollocli.power.landing import TOUCHDOWN_RAMP_S
 from rollocli.vehicle import AttitudeTarget, Mode, StateEstimate
 
 __all__ = ["HybridController"]
@@ -126,7 +128,29 @@ class HybridController:
             flying_sp = self._flying_setpoint(setpoint, state)
         target = self._flying.update(t_s, flying_sp, state)
         self._last_terms = self._flying.last_terms
-        return target
+        return self._touchdown(t_s, mode, target)
+
+    def _touchdown(self, t_s: float, mode: Mode, target: AttitudeTarget) -> AttitudeTarget:
+        """Lower the thrust once a landing is on its wheels (PX4's land detector does the same).
+
+        The paper declares a landing after the clearance has stayed at the wheel radius for
+        ``landed_hold_s``; the flying cascade meanwhile keeps asking to sink at the descent rate
+        and holds most of the hover thrust while its z integrator winds down: about 0.8 kW for a
+        second per hop. On the wheels the weight needs no thrust, so from the touch-down the
+        throttle falls linearly within :data:`TOUCHDOWN_RAMP_S` to the rolling thrust's floor.
+        A bounce ends the touch-down (the mode manager restarts its timer) and the cascade's
+        own throttle is back at once.
+        """
+        since = self._modes.low_clearance_since_s
+        if mode is not Mode.LANDING or since is None or not self._profile.has_wheels:
+            return target
+        floor = self._profile.controller.rolling.thrust.floor_n
+        floor_throttle = floor / self._profile.rotors.max_thrust_total_n
+        share = max(1.0 - (t_s - since) / TOUCHDOWN_RAMP_S, 0.0)
+        cap = floor_throttle + (target.throttle - floor_throttle) * share
+        if target.throttle <= cap:
+            return target
+        return dataclasses.replace(target, throttle=cap)
 
     def _flying_setpoint(self, setpoint: MotionSetpoint, state: StateEstimate) -> FlyingSetpoint:
         if setpoint.yaw_rad is not None:

@@ -45,6 +45,13 @@ ARC_YAW_ACCEL_RAD_S2 = 0.4
 #: ARC_YAW_ACCEL_RAD_S2 (the test course's straights: median 9°, 90 % below 17°); larger ones
 #: are a corner the heading must follow now, and get all the yaw PD asks (up to fixed_n).
 ARC_SMALL_ERROR_RAD = math.radians(15.0)
+#: The force rule holds thrust for at most this acceleration (m/s²). The velocity PI asks for
+#: more in steps (a slowing at a corner, the heading turning off the carrot); the pitch then
+#: saturates and the speed follows at this rate plus the rolling resistance's 0.1 m/s², which is
+#: what the speed planner's ramps assume (0.4 m/s²), instead of the full rolling thrust for it.
+FORCE_ACCEL_CAP_M_S2 = 0.5
+#: The yaw rate an arc's heading profile asks for at most, rad/s.
+ARC_RATE_MAX_RAD_S = 0.8
 #: A turn on the spot is over (the thrust falls back to the arc rule) within this error.
 _SPOT_DONE_RAD = math.radians(3.0)
 
@@ -244,14 +251,23 @@ class RollingController:
         a_x = g.velocity.kp * e_dot + g.velocity.ki * self._chi1_m
 
         on_spot = setpoint.yaw_rad is not None and not tracking
+        yaw_rate_d = setpoint.yaw_rate_rad_s
+        arc_accel = setpoint.arc_yaw_accel_rad_s2
+        if (
+            self.thrust_mode == "adaptive"
+            and arc_accel is not None
+            and yaw_rate_d is None
+            and not on_spot
+        ):
+            yaw_d, yaw_rate_d = self._arc_heading(yaw_d, yaw, arc_accel)
         thrust_n = self._thrust(
             a_x,
             yaw_d,
             state,
             dt,
             on_spot=on_spot,
-            yaw_rate_d=setpoint.yaw_rate_rad_s or 0.0,
-            arc_accel=setpoint.arc_yaw_accel_rad_s2,
+            yaw_rate_d=yaw_rate_d or 0.0,
+            arc_accel=arc_accel,
         )
         pitch_d, saturated = pitch_from_acceleration(
             a_x, self._mass_kg, thrust_n, self._pitch_limit_rad
@@ -283,9 +299,25 @@ class RollingController:
             t_s=t_s,
             q_wb_xyzw=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
             throttle=throttle,
-            yaw_rate_rad_s=setpoint.yaw_rate_rad_s,
+            yaw_rate_rad_s=yaw_rate_d,
             profile=ControlProfile.ROLLING,
         )
+
+    def _arc_heading(self, yaw_d: float, yaw: float, accel: float) -> tuple[float, float]:
+        """Heading and yaw rate that turn onto ``yaw_d`` within a yaw acceleration ``accel``.
+
+        Rolling, the heading turns with the rotors' drag torque only (``k_m`` ≈ 1.6 cm per
+        newton of thrust): an arc's thrust holds ``I_zz · accel``, and a yaw PD asked for more
+        saturates, overshoots and weaves between the walls (each swing asking for thrust again).
+        So the heading error is turned into a yaw-rate profile that stops on the heading at that
+        acceleration, ``ψ̇^d = sign(e) min(√(2 accel |e|), ω_max)``, sent as the yaw-rate
+        feed-forward, and the heading set-point leads the heading by no more than the error
+        whose P term that acceleration holds, ``I_zz accel / ψk_p``.
+        """
+        error = d_s1(yaw_d, yaw)
+        rate = math.copysign(min(math.sqrt(2.0 * accel * abs(error)), ARC_RATE_MAX_RAD_S), error)
+        lead = self._profile.mass.izz_kg_m2 * accel / max(self._gains.yaw.kp, 1e-9)
+        return yaw + min(max(error, -lead), lead), rate
 
     def _thrust(
         self,
@@ -358,7 +390,8 @@ class RollingController:
         * Force: at the pitch limit θ_max the thrust must push ``m |a_x|`` plus the rolling
           resistance ``C_rr N`` with the normal force ``N = m g − |F| cos θ_max``:
           ``|F| sin θ_max ≥ m |a_x| + C_rr (m g − |F| cos θ_max)``, i.e.
-          ``F_force = (m |a_x| + C_rr m g) / (sin θ_max + C_rr cos θ_max)``. In steady
+          ``F_force = (m |a_x| + C_rr m g) / (sin θ_max + C_rr cos θ_max)``, |a_x| capped at
+          :data:`FORCE_ACCEL_CAP_M_S2`. In steady
           rolling the integrator already carries the resistance in a_x, so this counts it
           twice: a deliberate reserve for starting and slopes.
         * Pitch (and the roll share of the yaw moment): ``^b M_y = θk_p |e_θ| + θk_d |θ̇|``,
@@ -404,7 +437,8 @@ class RollingController:
         g = self._gains
         mass, c_rr = self._mass_kg, p.wheels.rolling_resistance
         s_max, c_max = math.sin(self._pitch_limit_rad), math.cos(self._pitch_limit_rad)
-        f_force = (mass * abs(a_x_m_s2) + c_rr * mass * GRAVITY_M_S2) / (s_max + c_rr * c_max)
+        accel = min(abs(a_x_m_s2), FORCE_ACCEL_CAP_M_S2)
+        f_force = (mass * accel + c_rr * mass * GRAVITY_M_S2) / (s_max + c_rr * c_max)
 
         m_pd = g.yaw.kp * yaw_error_rad + g.yaw.kd * (yaw_rate_desired_rad_s - yaw_rate_rad_s)
         m_x = abs(math.sin(pitch_rad) * m_pd)

@@ -171,8 +171,8 @@ class ArcFollowing:
     max_error_rad: float = math.radians(70.0)
     carrot_m: float = 0.4
     lateral_accel_m_s2: float = 0.6
-    yaw_rate_rad_s: float = 1.0
-    min_radius_m: float = 0.4
+    yaw_rate_rad_s: float = 0.6
+    min_radius_m: float = 0.36
     min_speed_m_s: float = 0.08
     braking_m_s2: float = 0.4
     yaw_accel_rad_s2: float = 0.4
@@ -191,6 +191,7 @@ def rolling_follow(
     arc: ArcFollowing | None = None,
     stop_m: float | None = None,
     mode: Mode = Mode.ROLLING,
+    min_speed_m_s: float = 0.0,
 ) -> MotionSetpoint:
     """The rolling set-point that follows a chosen local primitive: a carrot, or a turn on the spot.
 
@@ -222,6 +223,8 @@ def rolling_follow(
             None when the path goes on: then the carrot may pass the local goal, which is only
             0.6 m ahead (without ``arc`` the carrot stops at the local goal, as it always did).
         mode: the set-point's mode.
+        min_speed_m_s: with ``arc``, the least speed of this set-point (the caller's last one
+            less a step of gradual braking), unless a stop or a turn on the spot comes first.
     """
     p = np.asarray(p_world_m, dtype=float)
     to_goal = float(np.linalg.norm(np.asarray(goal_m, dtype=float) - p))
@@ -247,6 +250,9 @@ def rolling_follow(
             speed = min(
                 speed, math.sqrt(arc.lateral_accel_m_s2 / kappa), arc.yaw_rate_rad_s / kappa
             )
+        # Slowing down on an arc is gradual (``min_speed_m_s``, the last speed less a step of
+        # braking), never above the cruise speed nor past a stop.
+        speed = max(speed, min(min_speed_m_s, speed_m_s))
         if stop_m is not None:
             speed = min(speed, math.sqrt(2.0 * arc.braking_m_s2 * max(stop_m, 0.0)))
         too_tight = kappa * arc.min_radius_m > 1.0

@@ -16,6 +16,7 @@ threshold).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,9 +24,14 @@ import numpy as np
 from rollocli.config.envelope import VehicleEnvelope
 from rollocli.config.profile import Profile
 from rollocli.planning.speed import rolling_power_w
+from rollocli.power.landing import landed_hold_j
 from rollocli.power.rotor import electrical_power_w
 
 __all__ = ["EnergyModel", "VehicleEnvelope"]
+
+
+#: The steepest flying primitive of the local planner (``LocalPlannerOptions.elevations_deg``).
+FLIGHT_CLIMB_ELEVATION_DEG = 30.0
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,8 @@ class EnergyModel:
         rolling_speed_m_s, flying_speed_m_s: nominal speeds the planners use.
         climb_rate_m_s, descent_rate_m_s: take-off climb and landing descent rates.
         landed_hold_s: time the landing detector waits on the ground.
+        landed_hold_j: energy of that hold (the thrust let down on the wheels), or None for
+            hover power throughout.
         turn_rate_rad_s: mean yaw rate of a turn on the spot while rolling, measured: the
             10.2 rad a test-course lap turns on the spot take about 15 s (a lap is 75 s for 18 m
             at 0.3 m/s; ``bench/seeds.py``). Rolling yaw is slow, as the paper remarks.
@@ -55,6 +63,7 @@ class EnergyModel:
     landed_hold_s: float = 1.0
     turn_rate_rad_s: float = 0.68
     rolling_start_stop_s: float = 2.0
+    landed_hold_j: float | None = None
 
     @classmethod
     def from_profile(
@@ -77,6 +86,7 @@ class EnergyModel:
             climb_rate_m_s=mode.takeoff_climb_rate_m_s,
             descent_rate_m_s=mode.landing_descent_rate_m_s,
             landed_hold_s=mode.landed_hold_s,
+            landed_hold_j=landed_hold_j(profile, flying, mode.landed_hold_s),
         )
 
     @property
@@ -102,8 +112,18 @@ class EnergyModel:
         return abs(angle_rad) / self.turn_rate_rad_s
 
     def climb_j(self, dz_m: float) -> float:
-        """Energy of climbing ``dz_m`` in flight (hover power over the climb time)."""
-        return self.flying_power_w * dz_m / self.climb_rate_m_s
+        """Energy of climbing ``dz_m`` in flight (hover power over the climb time).
+
+        In flight the local planner climbs along its primitives, at most
+        :data:`FLIGHT_CLIMB_ELEVATION_DEG` up at the flying speed, so the climb rate is the
+        lesser of that and the take-off's (a hop through the 0.95 m window climbs 0.25 m after
+        its take-off in about a second, not the take-off's 0.25 s).
+        """
+        rate = min(
+            self.climb_rate_m_s,
+            self.flying_speed_m_s * math.sin(math.radians(FLIGHT_CLIMB_ELEVATION_DEG)),
+        )
+        return self.flying_power_w * dz_m / max(rate, 1e-6)
 
     def descent_j(self, dz_m: float) -> float:
         """Energy of descending ``dz_m`` in flight (hover power over the descent time)."""
@@ -118,8 +138,16 @@ class EnergyModel:
         return climb_m / self.climb_rate_m_s
 
     def landing_j(self, descent_m: float) -> float:
-        """Energy of a landing from ``descent_m`` above the surface, hold included."""
-        return self.flying_power_w * self.landing_s(descent_m)
+        """Energy of a landing from ``descent_m`` above the surface, hold included.
+
+        The descent at hover power; the hold on the wheels with the thrust let down
+        (:func:`rollocli.power.landing.landed_hold_j`, when the model has a profile).
+        """
+        descent_s = descent_m / self.descent_rate_m_s
+        hold_j = self.flying_power_w * self.landed_hold_s
+        if self.landed_hold_j is not None:
+            hold_j = self.landed_hold_j
+        return self.flying_power_w * descent_s + hold_j
 
     def landing_s(self, descent_m: float) -> float:
         """Duration of that landing, hold included."""

@@ -76,9 +76,14 @@ class SpeedLimits:
         tracking_s: two RMS of the cross-track error per m/s of speed (corridor rule).
         clearance_bias_m: added to a map clearance (the distance transform's half voxel).
         lateral_accel_m_s2: on arcs (no slip, no tip-over).
-        yaw_rate_rad_s: on arcs, the yaw rate the adaptive thrust's authority holds.
+        yaw_rate_rad_s: on arcs, the yaw rate the adaptive thrust's authority reaches in a
+            corner: the yaw moment is the rotors' drag torque only (``k_m`` ≈ 1.6 cm per newton),
+            so at the arc rule's I_zz·0.4 rad/s² a 90° corner peaks at √(0.4·π/2) ≈ 0.8 rad/s.
         arc_radius_m: the arc radius a corner is planned with (the most a 1.2 m corridor takes).
         min_radius_m: a corner without room for this radius is a turn on the spot.
+        corner_lead_m: the corner's speed holds from this far before the arc's start (the
+            follower's carrot runs ahead of it, and its heading lags the arc: the yaw has only
+            the rotors' drag torque to turn with).
         rolling_radius_m: the vehicle's half-width on the ground (for the spare width).
         steering_w: power above the straight-line model (ramps included) while the follower
             steers between walls ([calibrated] on the test course, obstacles out, seed 0: 10 W
@@ -97,10 +102,11 @@ class SpeedLimits:
     tracking_s: float = 0.17
     clearance_bias_m: float = 0.05
     lateral_accel_m_s2: float = 0.6
-    yaw_rate_rad_s: float = 1.0
-    arc_radius_m: float = 0.5
-    min_radius_m: float = 0.4
+    yaw_rate_rad_s: float = 0.6
+    arc_radius_m: float = 0.45
+    min_radius_m: float = 0.36
     rolling_radius_m: float = 0.39
+    corner_lead_m: float = 0.3
     steering_w: float = 10.0
     steering_clearance_m: float = 1.0
 
@@ -365,6 +371,8 @@ def rolling_speed_plan(
     # Corners: an arc where the legs leave room for it, else a turn on the spot (speed 0).
     spot = np.zeros(len(corner), dtype=bool)
     corner_cap = np.full(len(corner), cap)
+    # The corner's speed holds from zone[0] before the vertex to zone[1] after it.
+    zone = np.zeros((len(corner), 2))
     for k, theta in enumerate(corner):
         tangent = 0.5 * min(lengths[k], lengths[k + 1])
         radius = min(limits.arc_radius_m, tangent / max(math.tan(theta / 2.0), 1e-9))
@@ -373,6 +381,8 @@ def rolling_speed_plan(
             corner_cap[k] = 0.0
         else:
             corner_cap[k] = limits.corner_cap_m_s(radius)
+            arc_in = radius * math.tan(theta / 2.0)
+            zone[k] = (arc_in + limits.corner_lead_m, arc_in)
 
     # The least-J/m speed within each segment's cap.
     grid = np.linspace(0.05, max(cap, 0.05), 40)
@@ -392,12 +402,22 @@ def rolling_speed_plan(
     for k, (length, v) in enumerate(zip(lengths, speeds, strict=True)):
         v_in = 0.0 if k == 0 else min(v, corner_cap[k - 1])
         v_out = 0.0 if k == len(lengths) - 1 else min(v, corner_cap[k])
-        t, ramps = _segment_time_s(float(length), float(v), v_in, v_out, a)
-        time_s += t
+        # The corners' zones (the arc and its lead) are rolled at the corner's speed.
+        z_in = 0.0 if k == 0 else float(zone[k - 1, 1])
+        z_out = 0.0 if k == len(lengths) - 1 else float(zone[k, 0])
+        scale = min(1.0, float(length) / (z_in + z_out)) if z_in + z_out > 0 else 1.0
+        z_in, z_out = z_in * scale, z_out * scale
+        t, ramps = _segment_time_s(float(length) - z_in - z_out, float(v), v_in, v_out, a)
         extra = steer if walled[k] else 0.0
         cruise = rolling_power_w(profile, float(v), thrust_mode)
         ramp = rolling_power_w(profile, float(v), thrust_mode, accel_m_s2=a)
         energy_j += cruise * (t - ramps) + ramp * ramps + extra * t
+        for z, v_c in ((z_in, v_in), (z_out, v_out)):
+            if z > 0.0 and v_c > 0.0:
+                t_z = z / v_c
+                t += t_z
+                energy_j += (rolling_power_w(profile, v_c, thrust_mode) + steer) * t_z
+        time_s += t
     for k, theta in enumerate(corner):
         if spot[k]:
             turn = best_spot_turn(profile, float(theta))
@@ -407,6 +427,15 @@ def rolling_speed_plan(
     node_speed = np.zeros(len(pts))
     for k in range(len(lengths)):
         node_speed[index[k] : index[k + 1] + 1] = speeds[k]
+    # Brake into each corner and speed up out of it at a_b: the follower reads the node speeds,
+    # and a corner taken by surprise is a hard stop at the full rolling thrust (the velocity
+    # loop asks for the braking at once) or a lost arc.
+    along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    for k in range(len(corner)):
+        s_k = along[index[k + 1]]
+        gap = np.where(along < s_k, np.maximum(s_k - zone[k, 0] - along, 0.0), 0.0)
+        gap += np.where(along >= s_k, np.maximum(along - s_k - zone[k, 1], 0.0), 0.0)
+        node_speed = np.minimum(node_speed, np.sqrt(corner_cap[k] ** 2 + 2.0 * a * gap))
     return RollingSpeedPlan(
         points_m=vertices,
         segment_speed_m_s=speeds,

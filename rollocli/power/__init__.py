@@ -5,6 +5,7 @@ planners use the same functions on logged or planned thrusts.
 """
 
 from rollocli.power.battery import Battery, BatteryState, current_for_power_a
+from rollocli.power.landing import TOUCHDOWN_RAMP_S, landed_hold_j
 from rollocli.power.rotor import (
     electrical_power_w,
     ground_effect_power_factor,
@@ -14,12 +15,14 @@ from rollocli.power.rotor import (
 )
 
 __all__ = [
+    "TOUCHDOWN_RAMP_S",
     "Battery",
     "BatteryState",
     "current_for_power_a",
     "electrical_power_w",
     "ground_effect_power_factor",
     "ground_effect_thrust_gain",
+    "landed_hold_j",
     "rotor_power_w",
     "thrust_for_power_n",
 ]

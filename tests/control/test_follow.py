@@ -52,7 +52,8 @@ def test_with_arcs_it_rolls_the_primitives_curve() -> None:
     far = course[np.argmax(np.linalg.norm(course[:, :2] - P[:2], axis=1) >= 0.4)]
     dist = float(np.linalg.norm(far[:2] - P[:2]))
     kappa = 2 * math.sin(heading) / dist
-    expected = min(0.6 * math.cos(heading), math.sqrt(0.6 / kappa), 1.0 / kappa)
+    rate = ArcFollowing().yaw_rate_rad_s
+    expected = min(0.6 * math.cos(heading), math.sqrt(0.6 / kappa), rate / kappa)
     assert np.linalg.norm(d) == pytest.approx(expected / KP, rel=1e-6)
 
 
@@ -84,3 +85,41 @@ def test_stop_distance_brakes_and_stops_the_carrot() -> None:
     assert np.linalg.norm(near.p_world_m - P) < np.linalg.norm(free.p_world_m - P)
     # √(2 · 0.4 · 0.1) = 0.283 m/s, and the carrot stops at the 0.1 m stop.
     assert np.linalg.norm(near.p_world_m - P) <= 0.1 + 1e-9
+
+
+def test_on_an_arc_it_slows_gradually_but_still_stops() -> None:
+    # A 90° course the carrot is well off: alone the follower would drop the speed at once
+    # (cos e, the arc's yaw-rate cap); with the last speed as a floor it slows gradually.
+    course = _course(90.0, radius=0.6)
+    alone = rolling_follow(
+        0.0, P, 0.0, course[-1], course[-1], 0.6, KP, course_m=course, arc=ArcFollowing()
+    )
+    floored = rolling_follow(
+        0.0,
+        P,
+        0.0,
+        course[-1],
+        course[-1],
+        0.6,
+        KP,
+        course_m=course,
+        arc=ArcFollowing(),
+        min_speed_m_s=0.55,
+    )
+    assert np.linalg.norm(alone.p_world_m - P) * KP < 0.5
+    assert np.linalg.norm(floored.p_world_m - P) * KP == pytest.approx(0.55)
+    # Never past a stop: 5 cm from the path's end the carrot brakes whatever the floor.
+    stopping = rolling_follow(
+        0.0,
+        P,
+        0.0,
+        course[-1],
+        course[-1],
+        0.6,
+        KP,
+        course_m=course,
+        arc=ArcFollowing(),
+        stop_m=0.05,
+        min_speed_m_s=0.55,
+    )
+    assert np.linalg.norm(stopping.p_world_m - P) * KP < 0.25

@@ -139,3 +139,26 @@ def test_mission_options_reach_the_pipeline_and_the_plan() -> None:
     fast, slow = estimate_mission(mission, PROFILE), estimate_mission(paper, PROFILE)
     assert slow.energy_j > 1.5 * fast.energy_j
     assert slow.rolling[0].segment_speed_m_s.max() == PAPER_SPEED_M_S
+
+
+def test_the_follower_is_told_to_slow_into_a_corner_and_speed_up_after() -> None:
+    # The L of 3 m legs: the node speeds hold the corner's arc speed around the corner (its arc
+    # and a lead before it), ramp at the braking rate outside it, and cruise far from it (flat
+    # per segment before: a corner taken at 0.6 m/s stopped at the full rolling thrust).
+    limits = SpeedLimits.from_profile(PROFILE)
+    leg = _line(3.0)
+    ell = np.vstack([leg, np.stack([np.full(15, 3.0), np.arange(1, 16) * 0.2], axis=1)])
+    plan = rolling_speed_plan(ell, PROFILE, limits)
+    corner = len(leg) - 1
+    cap = limits.corner_cap_m_s(limits.arc_radius_m)
+    assert plan.node_speed_m_s[corner] == pytest.approx(cap)
+    assert cap < 0.5 * plan.segment_speed_m_s.max()
+    arc_in = limits.arc_radius_m  # tan(45°) = 1
+    lead = arc_in + limits.corner_lead_m
+    before = 3.0 - leg[:, 0]  # distance to the corner along the first leg
+    held = before <= lead + 1e-9
+    assert plan.node_speed_m_s[: len(leg)][held] == pytest.approx(cap)
+    ramp = np.sqrt(cap**2 + 2.0 * limits.braking_m_s2 * np.maximum(before - lead, 0.0))
+    expected = np.minimum(ramp, plan.segment_speed_m_s[0])
+    assert plan.node_speed_m_s[: len(leg)] == pytest.approx(expected)
+    assert plan.node_speed_m_s[0] == pytest.approx(plan.segment_speed_m_s[0])
