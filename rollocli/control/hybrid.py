@@ -13,6 +13,7 @@ from rollocli.control.flying import FlyingController, FlyingSetpoint, FlyingTerm
 from rollocli.control.modes import ModeManager
 from rollocli.control.rolling import RollingController, RollingTerms
 from rollocli.control.setpoint import MotionSetpoint
+from rollocli.control.takeoff import TakeoffRamp
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.power.landing import TOUCHDOWN_RAMP_S
 from rollocli.vehicle import AttitudeTarget, Mode, StateEstimate
@@ -58,6 +59,7 @@ class HybridController:
         self._rolling = RollingController(
             profile, reverse_when_behind=reverse_when_behind, thrust_mode=rolling_thrust_mode
         )
+        self._takeoff = TakeoffRamp(profile)
         self._yaw_hold_rad: float | None = None
         self._last_terms: RollingTerms | FlyingTerms | None = None
 
@@ -126,8 +128,15 @@ class HybridController:
         flying_sp = self._modes.transition_setpoint(t_s, state)
         if flying_sp is None:
             flying_sp = self._flying_setpoint(setpoint, state)
+        taking_off = mode is Mode.TAKING_OFF  # the ramp shapes it (control/takeoff.py)
+        if taking_off:
+            flying_sp = self._takeoff.setpoint(t_s, flying_sp, state, clearance_down_m)
+        else:
+            self._takeoff.reset()
         target = self._flying.update(t_s, flying_sp, state)
         self._last_terms = self._flying.last_terms
+        if taking_off:
+            return self._takeoff.limit(target)
         return self._touchdown(t_s, mode, target)
 
     def _touchdown(self, t_s: float, mode: Mode, target: AttitudeTarget) -> AttitudeTarget:
