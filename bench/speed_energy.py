@@ -133,13 +133,34 @@ def course_run(job: tuple[str, int, ThrustMode | None, bool]) -> CourseRun:
     }
 
 
-def course(seeds: int, jobs: int, thrust: ThrustMode | None, paper_speed: bool) -> None:
-    """The test-course experiments over seeds, and issue 13's targets."""
+def course(
+    seeds: int,
+    jobs: int,
+    thrust: ThrustMode | None,
+    paper_speed: bool,
+    fly_seeds: int | None = None,
+    jsonl: Path | None = None,
+) -> None:
+    """The test-course experiments over seeds, and issue 13's targets.
+
+    ``fly_seeds`` runs fly-only on fewer seeds (its decisions are the same on every seed and
+    it takes twice a rolling lap's CPU); ``jsonl`` appends every run as it ends.
+    """
+    import json  # noqa: PLC0415
     from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
 
-    work = [(e, s, thrust, paper_speed) for e in EXPERIMENTS for s in range(seeds)]
+    def count(e: str) -> int:
+        return seeds if e != "fly-only" or fly_seeds is None else min(fly_seeds, seeds)
+
+    work = [(e, s, thrust, paper_speed) for s in range(seeds) for e in EXPERIMENTS if s < count(e)]
+    runs = []
     with ProcessPoolExecutor(max_workers=jobs) as pool:
-        runs = list(pool.map(course_run, work))
+        for r in pool.map(course_run, work):
+            runs.append(r)
+            if jsonl is not None:
+                with jsonl.open("a") as f:
+                    f.write(json.dumps(r) + "\n")
+    runs.sort(key=lambda r: (list(EXPERIMENTS).index(str(r["experiment"])), int(r["seed"])))
     print(
         f"{'experiment':14s}{'seed':>5s} {'outcome':13s}{'J/m':>7s}{'kJ':>7s}{'s':>6s}"
         f"{'take-offs':>10s}{'coll.':>6s}{'roll W':>8s}{'fly W':>7s}{'plan':>7s}"
@@ -188,9 +209,11 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--thrust", choices=["fixed", "adaptive"], default=None)
     parser.add_argument("--paper-speed", action="store_true", help="roll at the paper's 0.3 m/s")
+    parser.add_argument("--fly-seeds", type=int, help="with --course: fly-only on fewer seeds")
+    parser.add_argument("--jsonl", type=Path, help="with --course: append every run to this file")
     args = parser.parse_args()
     if args.course:
-        course(args.course, args.jobs, args.thrust, args.paper_speed)
+        course(args.course, args.jobs, args.thrust, args.paper_speed, args.fly_seeds, args.jsonl)
         return
     base = load_profile()
     roll_cap = base.controller.rolling.max_velocity_m_s

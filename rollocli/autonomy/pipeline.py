@@ -48,6 +48,7 @@ from rollocli.planning.speed import (
     rolling_speed_plan,
     rolling_stretches,
 )
+from rollocli.power.landing import landed_hold_j
 from rollocli.recording import (
     TOPIC_LOCAL_PLAN,
     TOPIC_PATH,
@@ -90,6 +91,9 @@ WAYPOINT_CARROT_M = 0.45
 WAYPOINT_MISS = 0.6
 #: The radius a corner at a waypoint is rounded with at most (m): both wheels roll forwards.
 FILLET_RADIUS_M = 0.5
+
+#: A stalled flight lands short of its landing spot within this distance (m).
+LANDING_SNAP_M = 0.3
 
 #: A rolling leg this short (m) is planned on through its goal to the next one.
 THROUGH_WAYPOINT_M = 3.0
@@ -294,6 +298,15 @@ def estimate_mission(
     other_j = sum(leg.estimated_energy_j for leg in legs) - rolled * energy.rolling_j_per_m
     other_s = sum(leg.estimated_time_s for leg in legs) - rolled / energy.rolling_speed_m_s
     turn = sum(float(r.corner_rad[r.spot_turn].sum()) for r in rolling)
+    # The search prices a landing's hold at hover power; the vehicle lets its thrust down on the
+    # wheels (control/hybrid.py): the estimate says what the hold really costs.
+    hold_s = profile.controller.mode.landed_hold_s
+    landings = sum(leg.takeoffs for leg in legs) if profile.has_wheels else 0
+    if mission.mobility is not Mobility.FLY_ONLY:
+        hover = energy.flying_power_w * hold_s - landed_hold_j(
+            profile, energy.flying_power_w, hold_s
+        )
+        other_j -= landings * hover
     return MissionEstimate(
         legs,
         other_j + sum(r.energy_j for r in rolling),
@@ -554,6 +567,28 @@ class Autonomy:
         if self.recorder is not None:
             _record_path(self.recorder, t_s, path)
 
+    def _land_here(
+        self, p: NDArray[np.float64], lg: LocalGoal, mode: Mode, distance: float
+    ) -> bool:
+        """Land short of the planned spot when the flight has stalled just beside it.
+
+        Near the landing spot the flying primitives all end close to the walls around it and the
+        stop primitive can win cycle after cycle: the vehicle hovers (at ≈ 0.9 kW) a few cm
+        outside the landing distance for as long as that lasts (seen for 7 s on the test
+        course). Within :data:`LANDING_SNAP_M` of the spot, hovering (slower than 0.1 m/s), it
+        lands where it is when the ground below has the rolling clearance on the map.
+        """
+        if mode is not Mode.FLYING or lg.mode is not Mode.ROLLING or not lg.mode_change_ahead:
+            return False
+        est = self.vehicle.estimate()
+        if distance > LANDING_SNAP_M or self._view is None or est is None:
+            return False
+        if float(np.hypot(*np.asarray(est.v_world_m_s, dtype=float)[:2])) > 0.1:
+            return False
+        below = np.array([p[0], p[1], self.profile.wheels.radius_m])
+        need = self.envelope.rolling_radius_m + ARC_CLEARANCE_M
+        return bool(float(self._view.distance_at(below)) >= need)
+
     def _through_waypoint(self, view: MapView, path: HybridPath) -> HybridPath:
         """The path on through the goal to the next one, when the goal is a rolling waypoint.
 
@@ -655,7 +690,7 @@ class Autonomy:
             else self.options.transition_distance_m
         )
         distance = float(np.linalg.norm(lg.point_m[:2] - p[:2]))
-        if not lg.mode_change_ahead or distance < near:
+        if not lg.mode_change_ahead or distance < near or self._land_here(p, lg, mode, distance):
             wanted = lg.mode
         if (
             wanted is Mode.FLYING

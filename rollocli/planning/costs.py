@@ -24,7 +24,6 @@ import numpy as np
 from rollocli.config.envelope import VehicleEnvelope
 from rollocli.config.profile import Profile
 from rollocli.planning.speed import rolling_power_w
-from rollocli.power.landing import landed_hold_j
 from rollocli.power.rotor import electrical_power_w
 
 __all__ = ["EnergyModel", "VehicleEnvelope"]
@@ -43,8 +42,9 @@ class EnergyModel:
         rolling_speed_m_s, flying_speed_m_s: nominal speeds the planners use.
         climb_rate_m_s, descent_rate_m_s: take-off climb and landing descent rates.
         landed_hold_s: time the landing detector waits on the ground.
-        landed_hold_j: energy of that hold (the thrust let down on the wheels), or None for
-            hover power throughout.
+        landed_hold_j: energy of that hold, or None for hover power throughout (the search's
+            costs: its hop decisions were set with them; the mission estimate prices the hold
+            with the thrust let down, :func:`rollocli.power.landing.landed_hold_j`).
         turn_rate_rad_s: mean yaw rate of a turn on the spot while rolling, measured: the
             10.2 rad a test-course lap turns on the spot take about 15 s (a lap is 75 s for 18 m
             at 0.3 m/s; ``bench/seeds.py``). Rolling yaw is slow, as the paper remarks.
@@ -86,7 +86,6 @@ class EnergyModel:
             climb_rate_m_s=mode.takeoff_climb_rate_m_s,
             descent_rate_m_s=mode.landing_descent_rate_m_s,
             landed_hold_s=mode.landed_hold_s,
-            landed_hold_j=landed_hold_j(profile, flying, mode.landed_hold_s),
         )
 
     @property
