@@ -14,6 +14,7 @@ drop it (link lost, pilot in control) or turn the flight into a landing.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import signal
 import threading
 import time
@@ -22,12 +23,15 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from rollocli.errors import LinkError
-from rollocli.geometry.frames import quat_from_euler_xyzw, yaw_from_quat_xyzw
+from rollocli.geometry.frames import MissionFrame, quat_from_euler_xyzw, yaw_from_quat_xyzw
 from rollocli.link.errors import CommandRefusedError, PreflightRefusedError
 from rollocli.link.protocol import Autopilot, FlightMode
+from rollocli.link.safety import ParamGuard, Stance
+from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
 from rollocli.link.telemetry import ForwardedReadings
-from rollocli.vehicle import AttitudeTarget
+from rollocli.mavlink.vocabulary import LandedState
+from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
 
 if TYPE_CHECKING:
     from rollocli.link.link import Link
@@ -50,6 +54,14 @@ class FlightSession(ForwardedReadings):
         supervisor: the failsafe state machine.
         recorder: phase changes and failsafes go to ``/rollo/events`` (optional).
         sleep: how to wait (tests pass a fake).
+        guard: PX4's auto-disarm and offboard-loss parameters per phase (:mod:`rollocli.link.
+            safety`); None changes none (ArduPilot, fly-only missions, dry runs).
+        notify: told every supervisor phase change and failsafe, as one line (the CLI prints
+            it; the core does not).
+        frame: where the mission frame sits in the autopilot's local frame: the session's
+            readings are in the mission frame and its set-points are turned back into the local
+            one (:class:`~rollocli.geometry.frames.MissionFrame`); the supervisor, its geofence
+            and holds, and the log all work in the mission frame.
     """
 
     def __init__(
@@ -58,8 +70,17 @@ class FlightSession(ForwardedReadings):
         supervisor: Supervisor,
         recorder: Recorder | None = None,
         sleep: Callable[[float], None] = time.sleep,
+        guard: ParamGuard | None = None,
+        notify: Callable[[str], None] = lambda _text: None,
+        frame: MissionFrame | None = None,
     ) -> None:
         self.link = link
+        self.frame = MissionFrame.identity() if frame is None else frame
+        self.guard = guard
+        self._notify = notify
+        self._told = 0
+        self._held_takeoff = False
+        self._last_rolling: AttitudeTarget | None = None
         self.supervisor = supervisor
         self.recorder = recorder
         self.last_decision: Decision | None = None
@@ -183,12 +204,67 @@ class FlightSession(ForwardedReadings):
         with self._lock:
             link = self.link
             t_s = link.time_s()
-            decision = self.supervisor.step(
-                t_s, link.status(), link.estimate(), link.battery(), wanted
-            )
+            status = link.status()
+            wanted = self._gate(t_s, status, wanted)
+            decision = self.supervisor.step(t_s, status, self.estimate(), link.battery(), wanted)
+            if self.guard is not None and decision.phase not in (
+                Phase.IDLE,
+                Phase.ACTIVE,
+                Phase.LEVELING,
+            ):
+                self.guard.want(Stance.USER)  # landing, holding, left, pilot: the user's values
             self._execute(t_s, decision)
             self.last_decision = decision
+            self._tell()
             return decision
+
+    def _gate(
+        self, t_s: float, status: LinkStatus, wanted: AttitudeTarget | None
+    ) -> AttitudeTarget | None:
+        """Bring PX4's parameters to the target's stance; hold a take-off on the ground until
+        COM_OBL_RC_ACT is the user's again (7, Disarm, is a fall in the air; see
+        :mod:`rollocli.link.safety`)."""
+        guard = self.guard
+        if guard is None or wanted is None or self.supervisor.phase is not Phase.ACTIVE:
+            return wanted
+        if wanted.profile is ControlProfile.ROLLING:
+            self._last_rolling = wanted
+            self._held_takeoff = False
+            guard.want(Stance.GROUND)
+            return wanted
+        if not guard.want(Stance.TAKEOFF):
+            if not self._held_takeoff:
+                self._held_takeoff = True
+                act = guard.user["COM_OBL_RC_ACT"]
+                self._event("supervisor", f"take-off held until COM_OBL_RC_ACT is {act:g}", t_s)
+            return self._ground_hold(wanted)
+        if self._held_takeoff:
+            self._held_takeoff = False
+            self._event("supervisor", "take-off released: COM_OBL_RC_ACT confirmed", t_s)
+        if status.landed_state is LandedState.IN_AIR:
+            guard.want(Stance.AIR)
+        return wanted
+
+    def _ground_hold(self, wanted: AttitudeTarget) -> AttitudeTarget:
+        """Level, the wanted heading, the last rolling throttle (or none): stays on the wheels."""
+        yaw = yaw_from_quat_xyzw(wanted.q_wb_xyzw)
+        q = quat_from_euler_xyzw(0.0, 0.0, yaw)
+        last = self._last_rolling
+        return AttitudeTarget(
+            t_s=wanted.t_s,
+            q_wb_xyzw=(float(q[0]), float(q[1]), float(q[2]), float(q[3])),
+            throttle=0.0 if last is None else min(last.throttle, wanted.throttle),
+            profile=ControlProfile.ROLLING,
+        )
+
+    def _tell(self) -> None:
+        history = self.supervisor.history
+        if self.supervisor.phase is Phase.IDLE or history[:1] == [] or history[0][2] != "engaged":
+            self._told = len(history)  # never engaged (refused, declined): nothing to tell
+            return
+        for t_s, phase, text in history[self._told :]:
+            self._notify(f"{t_s:9.2f} s  {phase.value}: {text}")
+        self._told = len(history)
 
     def _execute(self, t_s: float, d: Decision) -> None:
         link = self.link
@@ -197,10 +273,15 @@ class FlightSession(ForwardedReadings):
         if d.phase is not self._phase_logged:
             self._event("supervisor", f"phase {d.phase.value}", t_s)
             self._phase_logged = d.phase
+        frame = self.frame
         if d.action is Action.SEND_ATTITUDE and d.attitude is not None:
-            link.offboard.send_attitude_target(d.attitude)
+            q = frame.quat_to_local(d.attitude.q_wb_xyzw)
+            local = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+            link.offboard.send_attitude_target(dataclasses.replace(d.attitude, q_wb_xyzw=local))
         elif d.action is Action.SEND_POSITION_HOLD and d.hold_p_world_m is not None:
-            link.offboard.send_position_target(t_s, d.hold_p_world_m, d.hold_yaw_rad)
+            p = frame.point_to_local(d.hold_p_world_m)
+            yaw = frame.yaw_to_local(d.hold_yaw_rad)
+            link.offboard.send_position_target(t_s, (float(p[0]), float(p[1]), float(p[2])), yaw)
         elif d.action is Action.SET_LAND_MODE:
             link.commands.send_mode(FlightMode.LAND)
         elif d.action is Action.DISARM:
@@ -213,6 +294,10 @@ class FlightSession(ForwardedReadings):
         """The log's time (the runner's time base) of an autopilot time (default: now)."""
         t = self.link.time_s() if autopilot_t_s is None else autopilot_t_s
         return t + self._log_offset_s
+
+    def log_event(self, kind: str, text: str) -> None:
+        """Record one event on ``/rollo/events`` at the log's time now (if recording)."""
+        self._event(kind, text)
 
     def _event(self, kind: str, text: str, t_s: float | None = None) -> None:
         if self.recorder is not None and not self.recorder.closed:
@@ -229,7 +314,7 @@ class FlightSession(ForwardedReadings):
         if recorder is None or recorder.closed:
             return
         t_s = self.log_time_s()
-        est = self.link.estimate()
+        est = self.estimate()
         if est is not None:
             recorder.state(TOPIC_STATE_ESTIMATE, t_s, est)
         battery = self.link.battery()
@@ -244,8 +329,13 @@ class FlightSession(ForwardedReadings):
         self.supervisor.finish()
 
     def interrupt(self) -> None:
-        """Ctrl-C/SIGTERM: the first lands, the second force-disarms."""
+        """Ctrl-C/SIGTERM: the first lands; the second force-disarms on the ground, leaves in
+        the air (see :class:`~rollocli.link.supervisor.Supervisor`)."""
         self.supervisor.interrupt()
+
+    def kill(self) -> None:
+        """Ctrl-\\ (SIGQUIT): force-disarm, in the air too."""
+        self.supervisor.kill()
 
     def run_until_done(self, timeout_s: float = 120.0, rate_hz: float = _STREAM_HZ) -> Phase:
         """Cycle without set-points until the flight is over (landed and disarmed) or timeout."""
@@ -259,16 +349,20 @@ class FlightSession(ForwardedReadings):
 
     @contextlib.contextmanager
     def signals(self) -> Iterator[None]:
-        """Within: SIGINT/SIGTERM call :meth:`interrupt` instead of raising (main thread only)."""
+        """Within: SIGINT/SIGTERM call :meth:`interrupt` and SIGQUIT (Ctrl-\\) :meth:`kill`
+        instead of raising (main thread only)."""
         if threading.current_thread() is not threading.main_thread():
             yield
             return
 
         def handler(signum: int, frame: FrameType | None) -> None:
-            self.interrupt()
+            if signum == signal.SIGQUIT:
+                self.kill()
+            else:
+                self.interrupt()
 
         previous: dict[signal.Signals, Any] = {}
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGQUIT):
             previous[sig] = signal.signal(sig, handler)
         try:
             yield
@@ -279,6 +373,19 @@ class FlightSession(ForwardedReadings):
     # ------------------------------------------------------------------ Vehicle
     def _readings(self) -> Link:
         return self.link
+
+    def estimate(self) -> StateEstimate | None:
+        """The EKF's estimate in the mission frame (:attr:`frame`)."""
+        est = self.link.estimate()
+        if est is None:
+            return None
+        f = self.frame
+        return dataclasses.replace(
+            est,
+            p_world_m=f.point_to_mission(est.p_world_m),
+            v_world_m_s=f.vector_to_mission(est.v_world_m_s),
+            q_wb_xyzw=f.quat_to_mission(est.q_wb_xyzw),
+        )
 
     def send_attitude_target(self, target: AttitudeTarget) -> None:
         """Hand the controller's target to the supervisor (see :meth:`cycle`).
