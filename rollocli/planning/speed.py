@@ -92,10 +92,12 @@ class SpeedLimits:
             where a wall is within ``steering_clearance_m``: on open floor the best primitive
             points at the goal and there is little to correct.
         steering_clearance_m: see ``steering_w``.
-        corner_j_per_rad, corner_s_per_rad: what an arc corner between walls costs above the
-            straight-line model, per radian of heading change ([calibrated] on the test course,
-            obstacles out, ``bench/speed_energy.py --course`` seeds 0–11: 6.50 kJ and 43.8 s a
-            lap against 3.63 kJ and 38.0 s without, over 11.0 rad of corners). Where it goes
+        corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
+            ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
+            of heading change ([calibrated] on the test course, obstacles out,
+            ``bench/speed_energy.py --course`` seeds 0–11: 6.50 kJ and 43.8 s a lap against
+            3.63 kJ and 38.0 s without, over 8.17 rad of sharp corners; checked on missions it
+            was not fitted to: hybrid course, roll_around, platform, low_tunnel, window). Where it goes
             (``bench/energy_phases.py``): the yaw acceleration into and out of each arc and the
             heading corrections after it hold 8–12 N instead of the 4 N floor, and a corner the
             follower cannot round ends in a short turn on the spot. An open-floor corner (no
@@ -117,8 +119,9 @@ class SpeedLimits:
     corner_lead_m: float = 0.3
     steering_w: float = 10.0
     steering_clearance_m: float = 1.0
-    corner_j_per_rad: float = 260.0
-    corner_s_per_rad: float = 0.5
+    corner_j_per_rad: float = 351.0
+    corner_s_per_rad: float = 0.7
+    corner_sharp_rad: float = math.radians(45.0)
 
     @classmethod
     def from_profile(
@@ -431,7 +434,8 @@ def rolling_speed_plan(
                 energy_j += (rolling_power_w(profile, v_c, thrust_mode) + steer) * t_z
         time_s += t
     for k, theta in enumerate(corner):
-        if not spot[k] and (walled[k] or walled[k + 1]):
+        sharp = theta >= limits.corner_sharp_rad
+        if not spot[k] and sharp and (walled[k] or walled[k + 1]):
             time_s += limits.corner_s_per_rad * float(theta)
             energy_j += limits.corner_j_per_rad * float(theta)
         if spot[k]:
