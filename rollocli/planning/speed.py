@@ -97,11 +97,12 @@ class SpeedLimits:
             of heading change ([calibrated] on the test course, obstacles out,
             ``bench/speed_energy.py --course`` seeds 0–11: 6.50 kJ and 43.8 s a lap against
             3.63 kJ and 38.0 s without, over 8.17 rad of sharp corners; checked on missions it
-            was not fitted to: hybrid course, roll_around, platform, low_tunnel, window). Where it goes
-            (``bench/energy_phases.py``): the yaw acceleration into and out of each arc and the
-            heading corrections after it hold 8–12 N instead of the 4 N floor, and a corner the
-            follower cannot round ends in a short turn on the spot. An open-floor corner (no
-            wall within ``steering_clearance_m``) rounds cleanly and costs nothing extra.
+            was not fitted to: hybrid course, roll_around, platform, low_tunnel, window).
+            Where it goes (``bench/energy_phases.py``): the yaw acceleration into and out of
+            each arc and the heading corrections after it hold 8–12 N instead of the 4 N floor,
+            and a corner the follower cannot round ends in a short turn on the spot. An
+            open-floor corner (no wall within ``steering_clearance_m``) rounds cleanly and
+            costs nothing extra.
     """
 
     cap_m_s: float
