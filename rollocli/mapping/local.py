@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from rollocli.mapping.occupancy import L_MAX, OccupancyMap
 
@@ -45,6 +45,9 @@ class LocalMap(OccupancyMap):
         )
         super().__init__(bounds, resolution_m, floor_z_m)
         self.recentre_m = float(recentre_m)
+        #: For :meth:`mirror`: (offset and shape of the map mirrored, the window's first voxel
+        #: of each of that map's columns, -1 outside the window).
+        self._columns: tuple[tuple[int, int, tuple[int, int, int]], NDArray[np.intp]] | None = None
 
     @property
     def center_m(self) -> np.ndarray:
@@ -78,10 +81,31 @@ class LocalMap(OccupancyMap):
             return False
         touched, hit = m.last_update
         ny, nz = m.shape[1], m.shape[2]
+        sx, sy, sz = self.shape
+        if offset[2] == 0 and sz >= nz:
+            # The usual case (both grids start at the floor layer, the window at least as
+            # tall): only the column moves, so a table of the window's columns in the run map
+            # does it with one division per voxel.
+            key = (int(offset[0]), int(offset[1]), m.shape)
+            cached = self._columns
+            if cached is None or cached[0] != key:  # kept until the window moves
+                column = np.full(m.shape[0] * ny, -1, dtype=np.intp)
+                ci = np.arange(max(0, offset[0]), min(m.shape[0], offset[0] + sx))
+                cj = np.arange(max(0, offset[1]), min(ny, offset[1] + sy))
+                column[(ci[:, None] * ny + cj[None, :]).reshape(-1)] = (
+                    ((ci[:, None] - offset[0]) * sy + (cj[None, :] - offset[1])) * sz
+                ).reshape(-1)
+                cached = (key, column)
+                self._columns = cached
+            column = cached[1]
+            col, k = np.divmod(touched, nz)
+            base = column[col]
+            inside = np.flatnonzero(base >= 0)
+            self.apply_update(base[inside] + k[inside], hit[inside])
+            return True
         i, rest = np.divmod(touched, ny * nz)
         j, k = np.divmod(rest, nz)
         li, lj, lk = i - offset[0], j - offset[1], k - offset[2]
-        sx, sy, sz = self.shape
         inside = np.flatnonzero(
             (li >= 0) & (li < sx) & (lj >= 0) & (lj < sy) & (lk >= 0) & (lk < sz)
         )

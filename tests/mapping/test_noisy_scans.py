@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
 from rollocli.config import load_profile
@@ -69,10 +70,11 @@ def test_a_single_ray_still_hits_and_a_thin_obstacle_is_kept() -> None:
     assert m2.observed[20, 5, 6]
 
 
-def test_local_window_mirrors_the_run_map_voxel_for_voxel() -> None:
+@pytest.mark.parametrize("window_height_m", [1.5, 3.0])  # lower than the run map, and taller
+def test_local_window_mirrors_the_run_map_voxel_for_voxel(window_height_m: float) -> None:
     profile = load_profile()
     bounds = ((-0.25, -0.35, 0.0), (6.0, 2.0, 1.5))  # an origin off the 0.1 m multiples
-    mapper = Mapper(bounds, profile, 0.1, local_size_m=(3.0, 2.0, 1.5))
+    mapper = Mapper(bounds, profile, 0.1, local_size_m=(3.0, 2.0, window_height_m))
     rng = np.random.default_rng(3)
     q = np.array([0.0, 0.0, 0.0, 1.0])
     for k in range(6):
@@ -87,9 +89,11 @@ def test_local_window_mirrors_the_run_map_voxel_for_voxel() -> None:
     offset = np.round(offset_f).astype(int)
     assert_allclose(offset_f, offset, atol=1e-9)  # the window sits on the run map's voxels
     sub = tuple(slice(o, o + n) for o, n in zip(offset, local.shape, strict=True))
+    nz = min(local.shape[2], g.shape[2])  # a taller window's top is beyond the run map
     assert local.observed[:, :, 1:].sum() > 500
-    assert_array_equal(local.observed, g.observed[sub])
-    assert_array_equal(local.logodds, g.logodds[sub])
+    assert_array_equal(local.observed[:, :, :nz], g.observed[sub])
+    assert_array_equal(local.logodds[:, :, :nz], g.logodds[sub])
+    assert not local.observed[:, :, nz:].any()
     # Cleared on localization loss, the window forgets; the run map keeps what it saw.
     mapper.localization_lost()
     assert not local.observed[:, :, 1:].any()
