@@ -159,7 +159,23 @@ def main() -> None:
         i[0] += 1
         mapper.integrate_scan(clouds[k], poses[k], q)
 
-    print(f"  one scan into run map + local window median {median_ms(both, args.repeat):6.2f} ms")
+    print(
+        f"  one scan into run map + local window median {median_ms(both, args.repeat):6.2f} ms "
+        "(the poses are metres apart: the window re-centres on every scan)"
+    )
+    # One mapper per pose: the window stays where it is, as it does between scans of a run
+    # (it re-centres once the vehicle is a metre off its centre).
+    still = [Mapper(BOUNDS, profile) for _ in poses]
+
+    def window_still() -> None:
+        k = i[0] % len(poses)
+        i[0] += 1
+        still[k].integrate_scan(clouds[k], poses[k], q)
+
+    print(
+        f"  the same, window still (as in a run)  "
+        f"median {median_ms(window_still, args.repeat):6.2f} ms"
+    )
 
     def step() -> None:  # what the pipeline's map task does at 10 Hz
         both()

@@ -272,17 +272,23 @@ class OccupancyMap:
         # Sample k of a ray sits at start + k * increment (float32: exact enough for indices
         # below 2^16 and half the memory traffic of float64); np.repeat is several times faster
         # than gathering with a per-sample ray index.
-        start = (o_v + u * t_enter[:, None]).astype(np.float32)
-        inc = (u * step).astype(np.float32)
+        start = np.ascontiguousarray((o_v + u * t_enter[:, None]).astype(np.float32).T)
+        inc = np.ascontiguousarray((u * step).astype(np.float32).T)
         first = np.cumsum(counts) - counts
         k = np.arange(total, dtype=np.float32)
         k -= np.repeat(first.astype(np.float32), counts)
-        flat = np.zeros(total, dtype=np.int32)
+        flat = np.empty(0, dtype=np.int32)
         for axis, stride in ((0, ny * nz), (1, nz), (2, 1)):
-            c = np.repeat(inc[:, axis], counts)
+            c = np.repeat(inc[axis], counts)
             c *= k
-            c += np.repeat(start[:, axis], counts)
-            flat += c.astype(np.int32) * np.int32(stride)
+            c += np.repeat(start[axis], counts)
+            index = c.astype(np.int32)
+            if stride != 1:
+                index *= np.int32(stride)
+            if axis == 0:
+                flat = index
+            else:
+                flat += index
         fresh = np.empty(total, dtype=bool)
         fresh[0] = True
         np.not_equal(flat[1:], flat[:-1], out=fresh[1:])
@@ -343,7 +349,9 @@ class OccupancyMap:
         delta = np.where(hit, np.float32(L_HIT), np.float32(L_MISS))
         flat_l = self.logodds.reshape(-1)
         flat_o = self.observed.reshape(-1)
-        flat_l[touched] = np.clip(flat_l[touched] + delta, L_MIN, L_MAX)
+        values = flat_l[touched]
+        values += delta
+        flat_l[touched] = np.clip(values, L_MIN, L_MAX, out=values)
         flat_o[touched] = True
         # The floor is given (flat world); rays never clear it.
         floor = touched[_where(touched % nz == 0)]
