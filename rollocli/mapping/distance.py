@@ -31,13 +31,15 @@ def obstacle_distance_m(m: OccupancyMap) -> NDArray[np.float32]:
     an axis; 0 inside obstacles; inf everywhere when there is no obstacle. Unknown voxels count as
     free (the planners add their own cost for unknown space).
     """
-    obstacle = m.obstacle_mask()
+    return _edt(m.obstacle_mask(), m.resolution_m)
+
+
+def _edt(obstacle: NDArray[np.bool_], res: float) -> NDArray[np.float32]:
+    """:func:`obstacle_distance_m` of an obstacle mask."""
     if not obstacle.any():
-        return np.full(m.shape, np.inf, dtype=np.float32)
-    d = distance_transform_edt(~obstacle, sampling=m.resolution_m).astype(np.float32)
-    return np.where(obstacle, np.float32(0.0), np.maximum(d - 0.5 * m.resolution_m, 0.0)).astype(
-        np.float32
-    )
+        return np.full(obstacle.shape, np.inf, dtype=np.float32)
+    d = distance_transform_edt(~obstacle, sampling=res).astype(np.float32)
+    return np.where(obstacle, np.float32(0.0), np.maximum(d - 0.5 * res, 0.0)).astype(np.float32)
 
 
 def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32]:
@@ -96,7 +98,17 @@ class MapView:
     @functools.cached_property
     def distance_m(self) -> NDArray[np.float32]:
         """(nx, ny, nz) :func:`obstacle_distance_m` of the grid (computed when first asked)."""
-        return obstacle_distance_m(self.occupancy)
+        return _edt(self._obstacles, self.occupancy.resolution_m)
+
+    @functools.cached_property
+    def _obstacles(self) -> NDArray[np.bool_]:
+        """The grid's obstacle voxels as they were when a distance was first asked for.
+
+        The grid goes on being updated after the view is built; :attr:`distance_m` and
+        :meth:`distance_at` both read this copy, so that every distance read from one view is
+        of one moment of the map (the first read's), the grid computed or not.
+        """
+        return self.occupancy.obstacle_mask()
 
     @classmethod
     def build(
@@ -133,7 +145,8 @@ class MapView:
         if "distance_m" in self.__dict__:
             d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]]
         else:
-            d = surface_distance_m(m, c.reshape(-1, 3)).reshape(c.shape[:-1])
+            voxels = c.reshape(-1, 3)
+            d = _surface_distance(self._obstacles, m.resolution_m, voxels).reshape(c.shape[:-1])
         return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
 
 
@@ -159,12 +172,14 @@ class _Surface:
 
     @classmethod
     def of(
-        cls, m: OccupancyMap, lo: tuple[int, int] = (0, 0), hi: tuple[int, int] | None = None
+        cls,
+        grid: NDArray[np.bool_],
+        lo: tuple[int, int] = (0, 0),
+        hi: tuple[int, int] | None = None,
     ) -> _Surface:
-        hi = (m.shape[0], m.shape[1]) if hi is None else hi
-        block = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(1, None))
-        obstacle = np.zeros((hi[0] - lo[0], hi[1] - lo[1], m.shape[2]), dtype=bool)
-        obstacle[:, :, 1:] = m.observed[block] & (m.logodds[block] >= 0.0)  # not the floor
+        """The surface of the obstacle mask ``grid`` in the block ``lo``–``hi`` (x, y)."""
+        hi = (grid.shape[0], grid.shape[1]) if hi is None else hi
+        obstacle = grid[lo[0] : hi[0], lo[1] : hi[1]]
         interior = obstacle.copy()  # all six neighbours obstacles (outside the block counts)
         for axis in range(3):
             before = [slice(None)] * 3
@@ -208,14 +223,18 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
     which the float32 result does not keep (``tests/mapping/test_obstacle_lookup.py`` checks a
     noisy course's whole grid, voxel for voxel).
     """
+    return _surface_distance(m.obstacle_mask(), m.resolution_m, voxels)
+
+
+def _surface_distance(
+    obstacle: NDArray[np.bool_], res: float, voxels: NDArray[np.intp]
+) -> NDArray[np.float32]:
+    """:func:`surface_distance_m` on an obstacle mask."""
     out = np.full(voxels.shape[0], np.inf, dtype=np.float32)
     if voxels.shape[0] == 0:
         return out
-    res = m.resolution_m
-    blocked = m.observed[voxels[:, 0], voxels[:, 1], voxels[:, 2]] & (
-        m.logodds[voxels[:, 0], voxels[:, 1], voxels[:, 2]] >= 0.0
-    )
-    blocked &= voxels[:, 2] > 0  # the floor layer is support, not an obstacle
+    shape = (obstacle.shape[0], obstacle.shape[1], obstacle.shape[2])
+    blocked = obstacle[voxels[:, 0], voxels[:, 1], voxels[:, 2]]
     free = np.flatnonzero(~blocked)
     out[np.flatnonzero(blocked)] = 0.0
     if free.shape[0] == 0:
@@ -226,16 +245,16 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
         max(0, int(q[:, 1].min()) - _CROP_VOXELS),
     )
     hi = (
-        min(m.shape[0], int(q[:, 0].max()) + _CROP_VOXELS + 1),
-        min(m.shape[1], int(q[:, 1].max()) + _CROP_VOXELS + 1),
+        min(shape[0], int(q[:, 0].max()) + _CROP_VOXELS + 1),
+        min(shape[1], int(q[:, 1].max()) + _CROP_VOXELS + 1),
     )
-    block = _Surface.of(m, lo, hi)
-    nearest = block.nearest(q, m.shape)
+    block = _Surface.of(obstacle, lo, hi)
+    nearest = block.nearest(q, shape)
     found = block.indices[np.maximum(nearest, 0)] if block.indices.shape[0] else q.copy()
     missing = np.flatnonzero(nearest < 0)
-    if missing.shape[0] and (lo != (0, 0) or hi != (m.shape[0], m.shape[1])):
-        whole = _Surface.of(m)
-        again = whole.nearest(q[missing], m.shape)
+    if missing.shape[0] and (lo != (0, 0) or hi != (shape[0], shape[1])):
+        whole = _Surface.of(obstacle)
+        again = whole.nearest(q[missing], shape)
         if whole.indices.shape[0]:
             found[missing] = whole.indices[np.maximum(again, 0)]
         nearest[missing] = again

@@ -73,3 +73,18 @@ def test_repeated_layers_share_their_transform_and_match_one_per_layer() -> None
             dk = distance_transform_edt(~layer, sampling=grid.resolution_m)
             want = np.where(layer, 0.0, np.maximum(dk - 0.05, 0.0)).astype(np.float32)
             assert np.array_equal(d[:, :, k], want)
+
+
+def test_a_view_reads_the_map_as_it_was_at_its_first_read() -> None:
+    # The run's map goes on being updated after a replan built the view: every distance read
+    # from the view is of the map as it was at the first read, with or without the full grid.
+    m = _noisy_course(5)
+    points = np.array([[0.6, 0.6, 0.2], [2.2, 1.9, 0.9]])
+    lazy, full = MapView.build(m, 0.325, 0.45), MapView.build(m, 0.325, 0.45)
+    first = lazy.distance_at(points[:1])
+    assert np.array_equal(first, full.distance_at(points[:1]))
+    _ = full.distance_m  # the grid, of the map now
+    m.add_boxes([Box((2.2, 1.9, 0.9), (0.3, 0.3, 0.3), name="new")])  # a later scan's wall
+    assert np.array_equal(lazy.distance_at(points), full.distance_at(points))
+    assert lazy.distance_at(points)[1] > 0.0  # not the new box
+    assert MapView.build(m, 0.325, 0.45).distance_at(points)[1] == 0.0
