@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import errno
+import os
 import sys
 from collections.abc import Callable
 from typing import Any
 
 import click
-from click.utils import PacifyFlushWrapper
 
 from rollocli import __version__
 from rollocli.errors import RolloError
@@ -71,9 +71,11 @@ class _Group(click.Group):
         except OSError as error:
             if error.errno != errno.EPIPE:
                 raise
-            # Output piped into `head`: stop quietly, as click's standalone mode does.
-            sys.stdout = PacifyFlushWrapper(sys.stdout)
-            sys.stderr = PacifyFlushWrapper(sys.stderr)
+            # Output piped into `head`: stop quietly. Python's own recipe (the signal module's
+            # "Note on SIGPIPE"): point stdout at /dev/null so the interpreter's final flush
+            # cannot raise again. click's PacifyFlushWrapper did this but is private from 8.5.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
             sys.exit(1)
         sys.exit(result if isinstance(result, int) else 0)
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 from click.testing import CliRunner
 
+import rollocli
 from rollocli.cli.main import cli
 
 
@@ -48,3 +51,21 @@ def test_the_autonomy_imports_without_physics_mavlink_or_mcap() -> None:
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert run.stdout.strip() == "[]"
+
+
+def test_output_into_a_closed_pipe_stops_quietly(tmp_path: Path) -> None:
+    """`rollo … | head` closing the pipe early: exit 1 and no traceback, not a BrokenPipeError."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "rollocli", "plan", "test_course", "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=tmp_path,  # the plan's PNG goes here, not into the checkout
+        env={**os.environ, "PYTHONPATH": str(Path(rollocli.__file__).parents[1])},
+    )
+    assert proc.stdout is not None
+    assert proc.stderr is not None
+    proc.stdout.close()  # the reader is gone before the first write
+    stderr = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 1, stderr
+    assert "Traceback" not in stderr
+    assert "BrokenPipe" not in stderr
