@@ -7,7 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from rollocli.control.setpoint import SPOT_TURN_ERROR_RAD, ArcFollowing, rolling_follow
+from rollocli.control.setpoint import (
+    SPOT_TURN_ERROR_RAD,
+    ArcFollowing,
+    MotionSetpoint,
+    rolling_follow,
+)
 
 KP = 0.8
 P = np.array([0.0, 0.0, 0.2])
@@ -24,6 +29,25 @@ def _course(deg: float, radius: float = 0.5, n: int = 7) -> np.ndarray:
     return np.stack([radius * np.sin(t), radius * (1 - np.cos(t)), np.full(n, 0.2)], axis=1)
 
 
+def _on_arc(
+    course: np.ndarray, *, stop_m: float | None = None, min_speed_m_s: float = 0.0
+) -> MotionSetpoint:
+    """Follow ``course`` from P at 0.6 m/s towards its end, with arcs allowed."""
+    return rolling_follow(
+        0.0,
+        P,
+        0.0,
+        course[-1],
+        course[-1],
+        0.6,
+        KP,
+        course_m=course,
+        arc=ArcFollowing(),
+        stop_m=stop_m,
+        min_speed_m_s=min_speed_m_s,
+    )
+
+
 def test_without_arcs_it_turns_on_the_spot_past_25_degrees() -> None:
     sp = rolling_follow(0.0, P, 0.0, _end(30.0), _end(30.0), 0.6, KP)
     assert sp.yaw_rad == pytest.approx(math.radians(30.0))
@@ -38,9 +62,7 @@ def test_without_arcs_it_turns_on_the_spot_past_25_degrees() -> None:
 
 def test_with_arcs_it_rolls_the_primitives_curve() -> None:
     course = _course(90.0)
-    sp = rolling_follow(
-        0.0, P, 0.0, course[-1], course[-1], 0.6, KP, course_m=course, arc=ArcFollowing()
-    )
+    sp = _on_arc(course)
     # The end point is 45° off (a stop and turn without arcs); the carrot on the course is
     # the first point ≥ 0.4 m away, less than 30° off: an arc.
     assert sp.yaw_rad is None
@@ -59,29 +81,14 @@ def test_with_arcs_it_rolls_the_primitives_curve() -> None:
 
 def test_arcs_tighter_than_the_least_radius_turn_on_the_spot() -> None:
     course = _course(170.0, radius=0.25)
-    sp = rolling_follow(
-        0.0, P, 0.0, course[-1], course[-1], 0.6, KP, course_m=course, arc=ArcFollowing()
-    )
+    sp = _on_arc(course)
     assert sp.yaw_rad is not None
 
 
 def test_stop_distance_brakes_and_stops_the_carrot() -> None:
     course = _course(10.0, radius=5.0)
-    free = rolling_follow(
-        0.0, P, 0.0, course[-1], course[-1], 0.6, KP, course_m=course, arc=ArcFollowing()
-    )
-    near = rolling_follow(
-        0.0,
-        P,
-        0.0,
-        course[-1],
-        course[-1],
-        0.6,
-        KP,
-        course_m=course,
-        arc=ArcFollowing(),
-        stop_m=0.1,
-    )
+    free = _on_arc(course)
+    near = _on_arc(course, stop_m=0.1)
     assert np.linalg.norm(near.p_world_m - P) < np.linalg.norm(free.p_world_m - P)
     # √(2 · 0.4 · 0.1) = 0.283 m/s, and the carrot stops at the 0.1 m stop.
     assert np.linalg.norm(near.p_world_m - P) <= 0.1 + 1e-9
@@ -91,35 +98,10 @@ def test_on_an_arc_it_slows_gradually_but_still_stops() -> None:
     # A 90° course the carrot is well off: alone the follower would drop the speed at once
     # (cos e, the arc's yaw-rate cap); with the last speed as a floor it slows gradually.
     course = _course(90.0, radius=0.6)
-    alone = rolling_follow(
-        0.0, P, 0.0, course[-1], course[-1], 0.6, KP, course_m=course, arc=ArcFollowing()
-    )
-    floored = rolling_follow(
-        0.0,
-        P,
-        0.0,
-        course[-1],
-        course[-1],
-        0.6,
-        KP,
-        course_m=course,
-        arc=ArcFollowing(),
-        min_speed_m_s=0.55,
-    )
+    alone = _on_arc(course)
+    floored = _on_arc(course, min_speed_m_s=0.55)
     assert np.linalg.norm(alone.p_world_m - P) * KP < 0.5
     assert np.linalg.norm(floored.p_world_m - P) * KP == pytest.approx(0.55)
     # Never past a stop: 5 cm from the path's end the carrot brakes whatever the floor.
-    stopping = rolling_follow(
-        0.0,
-        P,
-        0.0,
-        course[-1],
-        course[-1],
-        0.6,
-        KP,
-        course_m=course,
-        arc=ArcFollowing(),
-        stop_m=0.05,
-        min_speed_m_s=0.55,
-    )
+    stopping = _on_arc(course, stop_m=0.05, min_speed_m_s=0.55)
     assert np.linalg.norm(stopping.p_world_m - P) * KP < 0.25
