@@ -1,11 +1,20 @@
 """Small typed helpers shared by the tests, so that mypy --strict checks the tests as it does rollo.
 
-Plain functions and constants only (fixtures live in the conftest files).
+Plain functions, constants and one fake-vehicle base (fixtures live in the conftest files).
 """
 
 from __future__ import annotations
 
 from typing import TypedDict, TypeVar
+
+from rollocli.vehicle import (
+    BatteryReading,
+    ImuReading,
+    PointCloud,
+    RangeReading,
+    Vehicle,
+    WheelReading,
+)
 
 T = TypeVar("T")
 
@@ -31,3 +40,26 @@ def present(value: T | None) -> T:
     """
     assert value is not None, "expected a value, got None"
     return value
+
+
+class SensorlessVehicle(Vehicle):
+    """A scripted vehicle's base: every sensor reads nothing, so a test fake states only its clock,
+    its estimate, where its set-points go and the one or two sensors the test is about."""
+
+    def imu(self) -> ImuReading | None:
+        return None
+
+    def height_down(self) -> RangeReading | None:
+        return None
+
+    def height_up(self) -> RangeReading | None:
+        return None
+
+    def wheels(self) -> WheelReading | None:
+        return None
+
+    def point_cloud(self) -> PointCloud | None:
+        return None
+
+    def battery(self) -> BatteryReading | None:
+        return None

@@ -61,19 +61,9 @@ class Mapper:
         """Integrate a lidar scan (body-frame points) taken at the estimated pose into both maps."""
         lidar = self.profile.sensors.lidar
         local = self._local(p_world_m)
-        self.global_map.integrate_scan(
-            cloud.points_body_m,
-            p_world_m,
-            q_wb_xyzw,
-            lidar.mount_height_m,
-            no_return_dirs_body=no_return_dirs_body,
-            max_range_m=lidar.max_range_m,
-        )
-        # The window shares the run map's voxels: it takes the same scan's outcome for the
-        # voxels it covers instead of tracing the rays again (the window is inside the world;
-        # what lies outside the run map's bounds is not mapped by either).
-        if not local.mirror(self.global_map):
-            local.integrate_scan(
+
+        def trace(grid: OccupancyMap) -> None:
+            grid.integrate_scan(
                 cloud.points_body_m,
                 p_world_m,
                 q_wb_xyzw,
@@ -81,6 +71,13 @@ class Mapper:
                 no_return_dirs_body=no_return_dirs_body,
                 max_range_m=lidar.max_range_m,
             )
+
+        trace(self.global_map)
+        # The window shares the run map's voxels: it takes the same scan's outcome for the
+        # voxels it covers instead of tracing the rays again (the window is inside the world;
+        # what lies outside the run map's bounds is not mapped by either).
+        if not local.mirror(self.global_map):
+            trace(local)
 
     def integrate_heights(
         self,

@@ -36,13 +36,10 @@ from rollocli.recording import (
 from rollocli.vehicle import (
     AttitudeTarget,
     BatteryReading,
-    ImuReading,
-    PointCloud,
     RangeReading,
     StateEstimate,
-    Vehicle,
-    WheelReading,
 )
+from tests.support import SensorlessVehicle
 
 jsonschema = pytest.importorskip("jsonschema")
 
@@ -93,7 +90,7 @@ def sim_log(tmp_path_factory: pytest.TempPathFactory, started_ns: int) -> Path:
     return out
 
 
-class _ScriptedVehicle(Vehicle):
+class _ScriptedVehicle(SensorlessVehicle):
     """What ``rollo fly`` sees of an autopilot, minus MAVLink: its clock (boot time, not 0),
     an estimate, battery and height; no ground truth, no lidar."""
 
@@ -111,20 +108,8 @@ class _ScriptedVehicle(Vehicle):
             self.now_s, p, np.array([0.05, 0.0, 0.0]), np.array([0, 0, 0, 1.0]), np.zeros(3)
         )
 
-    def imu(self) -> ImuReading | None:
-        return None
-
     def height_down(self) -> RangeReading:
         return RangeReading(round(self.now_s, 2), 0.12)
-
-    def height_up(self) -> RangeReading | None:
-        return None
-
-    def wheels(self) -> WheelReading | None:
-        return None
-
-    def point_cloud(self) -> PointCloud | None:
-        return None
 
     def battery(self) -> BatteryReading:
         return BatteryReading(round(self.now_s, 1), 24.5, 8.0, 0.9)

@@ -15,21 +15,17 @@ from rollocli.control import HybridController
 from rollocli.timing import Scheduler
 from rollocli.vehicle import (
     AttitudeTarget,
-    BatteryReading,
-    ImuReading,
     Mode,
-    PointCloud,
-    RangeReading,
     StateEstimate,
     Vehicle,
-    WheelReading,
 )
+from tests.support import SensorlessVehicle
 
 PROFILE = load_profile()
 MISSION = load_mission("open_floor")
 
 
-class ScriptedVehicle(Vehicle):
+class ScriptedVehicle(SensorlessVehicle):
     """Sits still at the start; goes inactive after ``active_for`` set-points (a failsafe)."""
 
     def __init__(self, t0_s: float, active_for: int | None = None) -> None:
@@ -53,24 +49,6 @@ class ScriptedVehicle(Vehicle):
             q_wb_xyzw=np.array([0.0, 0.0, 0.0, 1.0]),
             w_body_rad_s=np.zeros(3),
         )
-
-    def imu(self) -> ImuReading | None:
-        return None
-
-    def height_down(self) -> RangeReading | None:
-        return None
-
-    def height_up(self) -> RangeReading | None:
-        return None
-
-    def wheels(self) -> WheelReading | None:
-        return None
-
-    def point_cloud(self) -> PointCloud | None:
-        return None
-
-    def battery(self) -> BatteryReading | None:
-        return None
 
     def send_attitude_target(self, target: AttitudeTarget) -> None:
         self.sent.append(target)

@@ -21,21 +21,16 @@ from rollocli.sitl.landing import (
 )
 from rollocli.vehicle import (
     AttitudeTarget,
-    BatteryReading,
-    ImuReading,
-    PointCloud,
-    RangeReading,
     StateEstimate,
-    Vehicle,
-    WheelReading,
 )
+from tests.support import SensorlessVehicle
 
 PROFILE = load_profile()
 PX4, AP = Px4Stack, ArduCopterStack
 DT = 1.0 / PROFILE.rates.physics_hz
 
 
-class StillVehicle(Vehicle):
+class StillVehicle(SensorlessVehicle):
     """A vehicle at rest on its wheels that records what it is sent."""
 
     def __init__(self) -> None:
@@ -49,24 +44,6 @@ class StillVehicle(Vehicle):
         return StateEstimate(
             0.0, np.array([0.0, 0.0, self.z_m]), np.zeros(3), np.array([0, 0, 0, 1.0]), np.zeros(3)
         )
-
-    def imu(self) -> ImuReading | None:
-        return None
-
-    def height_down(self) -> RangeReading | None:
-        return None
-
-    def height_up(self) -> RangeReading | None:
-        return None
-
-    def wheels(self) -> WheelReading | None:
-        return None
-
-    def point_cloud(self) -> PointCloud | None:
-        return None
-
-    def battery(self) -> BatteryReading | None:
-        return None
 
     def send_attitude_target(self, target: AttitudeTarget) -> None:
         self.sent.append(target)
