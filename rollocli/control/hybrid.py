@@ -130,7 +130,7 @@ class HybridController:
             flying_sp = self._flying_setpoint(setpoint, state)
         taking_off = mode is Mode.TAKING_OFF  # the ramp shapes it (control/takeoff.py)
         if taking_off:
-            flying_sp = self._takeoff.setpoint(t_s, flying_sp, state, clearance_down_m)
+            flying_sp = self._takeoff.setpoint(t_s, flying_sp, clearance_down_m)
         else:
             self._takeoff.reset()
         target = self._flying.update(t_s, flying_sp, state)

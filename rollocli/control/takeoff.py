@@ -15,11 +15,10 @@ which ramps the upward velocity limit from the value that gives zero thrust over
   MOT_THST_HOVER, when ``rollo fly`` read it; the profile's otherwise — and rises linearly over
   :attr:`TakeoffShape.ramp_s` to ``hover · (1 + max_accel / g)``: the vehicle lifts as soon as
   the thrust passes its weight, never with more than ``max_accel`` to spare;
-* a vertical velocity set-point instead of a running z reference: the climb rate, reduced near
-  the take-off height so that the speed left when the take-off ends (down clearance above
-  ``takeoff_clearance_m``) is :attr:`TakeoffShape.end_speed_m_s`:
-  ``v = clip(sqrt(v_end² + 2 a_brake d), v_end, climb rate)`` with ``d`` the clearance still to
-  climb.
+* a vertical velocity set-point instead of a running z reference: the climb rate, scaled by the
+  same ramp, so that the velocity error on the ground is not the whole climb rate. The climb is
+  not braked towards the take-off height: braking it was tried and made the local planner, which
+  needs the take-off's upward speed to climb to a window, time out (issue 15's note).
 
 A take-off that starts in the air (a landing turned back) is not capped: the ceiling would drop it.
 """
@@ -35,7 +34,7 @@ import numpy as np
 from rollocli.config import GRAVITY_M_S2, Profile
 from rollocli.control.flying import FlyingSetpoint
 from rollocli.errors import ConfigError
-from rollocli.vehicle import AttitudeTarget, StateEstimate
+from rollocli.vehicle import AttitudeTarget
 
 __all__ = ["TakeoffRamp", "TakeoffShape", "profile_with_hover"]
 
@@ -47,14 +46,10 @@ class TakeoffShape:
     Attributes:
         ramp_s: the throttle ceiling rises from hover to its top over this time.
         max_accel_m_s2: the ceiling's top, as the upward acceleration it allows above hover.
-        brake_accel_m_s2: the deceleration the climb plans for towards the take-off height.
-        end_speed_m_s: the climb speed left when the take-off ends.
     """
 
     ramp_s: float = 0.5
     max_accel_m_s2: float = 2.5
-    brake_accel_m_s2: float = 1.0
-    end_speed_m_s: float | None = None
 
 
 class TakeoffRamp:
@@ -80,7 +75,6 @@ class TakeoffRamp:
             profile.wheels.radius_m + 2 * self._cfg.landed_clearance_tolerance_m
         )
         self._t0_s: float | None = None
-        self._z0_m = 0.0
         self._from_ground = True
 
     @property
@@ -92,31 +86,20 @@ class TakeoffRamp:
         """The take-off is over (or never began): the next one starts a new ramp."""
         self._t0_s = None
 
-    def _start(self, t_s: float, state: StateEstimate, clearance_m: float | None) -> None:
+    def _start(self, t_s: float, clearance_m: float | None) -> None:
         self._t0_s = t_s
-        self._z0_m = float(state.p_world_m[2])
         self._from_ground = clearance_m is None or clearance_m <= self._ground_clearance_m
 
     def setpoint(
         self,
         t_s: float,
         sp: FlyingSetpoint,
-        state: StateEstimate,
         clearance_down_m: float | None,
     ) -> FlyingSetpoint:
         """The take-off's set-point: ``sp``'s x, y and heading, z by velocity (see the module)."""
         if self._t0_s is None:
-            self._start(t_s, state, clearance_down_m)
-        if clearance_down_m is not None:
-            left_m = self._cfg.takeoff_clearance_m - clearance_down_m
-        else:
-            left_m = self._cfg.takeoff_clearance_m - (float(state.p_world_m[2]) - self._z0_m)
-        s = self.shape
+            self._start(t_s, clearance_down_m)
         speed = self._cfg.takeoff_climb_rate_m_s * self._rise(t_s)
-        if s.end_speed_m_s is not None:
-            v_end = s.end_speed_m_s
-            braking = math.sqrt(v_end**2 + 2.0 * s.brake_accel_m_s2 * max(left_m, 0.0))
-            speed = min(speed, max(braking, v_end))
         p = np.array(sp.p_world_m, dtype=float)
         p[2] = math.nan
         v = np.array(sp.v_world_m_s, dtype=float)

@@ -69,25 +69,25 @@ def test_the_first_take_off_throttle_is_the_hover_throttle() -> None:
 def test_ceiling_rises_from_hover_and_is_off_for_a_take_off_in_the_air() -> None:
     ramp = TakeoffRamp(PROFILE, hover_throttle=0.5)
     sp = _flying_at(FLIGHT_Z_M)
-    ramp.setpoint(10.0, sp, _on_ground(10.0), R)
+    ramp.setpoint(10.0, sp, R)
     assert ramp.ceiling(10.0) == pytest.approx(0.5)
     assert ramp.ceiling(10.5) == pytest.approx(0.5 * (1 + 2.5 / G))
     slammed = AttitudeTarget(10.1, (0.0, 0.0, 0.0, 1.0), 1.0)
     assert ramp.limit(slammed).throttle == pytest.approx(ramp.ceiling(10.1))
     ramp.reset()
-    ramp.setpoint(20.0, sp, _on_ground(20.0), 1.2)  # a landing turned back at 1.2 m
+    ramp.setpoint(20.0, sp, 1.2)  # a landing turned back at 1.2 m
     assert ramp.ceiling(20.0) == 1.0
 
 
 def test_climb_rate_ramps_up_by_velocity_not_by_a_running_z_reference() -> None:
     ramp = TakeoffRamp(PROFILE)
     sp = _flying_at(FLIGHT_Z_M)
-    first = ramp.setpoint(0.0, sp, _on_ground(), R)
+    first = ramp.setpoint(0.0, sp, R)
     assert np.isnan(first.p_world_m[2])
     assert first.v_world_m_s[2] == 0.0
     rate = PROFILE.controller.mode.takeoff_climb_rate_m_s
-    assert ramp.setpoint(0.25, sp, _on_ground(0.25), R).v_world_m_s[2] == pytest.approx(rate / 2)
-    assert ramp.setpoint(1.0, sp, _on_ground(1.0), R).v_world_m_s[2] == pytest.approx(rate)
+    assert ramp.setpoint(0.25, sp, R).v_world_m_s[2] == pytest.approx(rate / 2)
+    assert ramp.setpoint(1.0, sp, R).v_world_m_s[2] == pytest.approx(rate)
 
 
 def test_profile_with_hover_scales_full_thrust_and_refuses_nonsense() -> None:
