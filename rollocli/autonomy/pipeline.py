@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from rollocli.autonomy.recovery import Recovery
 from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
@@ -443,6 +444,7 @@ class Autonomy:
         self._waypoint_node = 0
         self._roll_speed_m_s = 0.0
         self._transition_ahead = False
+        self.recovery = Recovery(self)  # backs a stuck vehicle out (autonomy/recovery.py)
 
     # --- scheduling -------------------------------------------------------------------------
 
@@ -451,7 +453,7 @@ class Autonomy:
         o = self.options
         scheduler.add("autonomy.map", o.map_rate_hz, self.map_step)
         scheduler.add("autonomy.global", o.global_rate_hz, self.global_step)
-        scheduler.add("autonomy.local", o.local_rate_hz, self.local_step)
+        scheduler.add("autonomy.local", o.local_rate_hz, self.recovery.wrap(self.local_step))
         if self.recorder is not None:
             scheduler.add("autonomy.record_map", o.map_record_rate_hz, self.record_map)
 
