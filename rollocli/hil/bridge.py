@@ -290,7 +290,7 @@ def open_bridge(
             from rollocli.hil.px4 import PX4_SIM_PORT, Px4SimulatorBridge  # noqa: PLC0415
 
             url = endpoint or f"tcpin:127.0.0.1:{PX4_SIM_PORT}"
-            bridge = Px4SimulatorBridge(plant, url=url, speed=speed)
+            bridge = Px4SimulatorBridge(plant, url=url, speed=speed, seed=seed)
         else:
             from rollocli.hil.ardupilot import (  # noqa: PLC0415
                 ARDUPILOT_JSON_PORT,

@@ -45,6 +45,8 @@ import threading
 import time
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from rollocli.errors import LinkError
 from rollocli.hil.bridge import LAYOUTS, Pacer, PhysicsBridge, as_floats
 from rollocli.hil.frames import Home, NedState
@@ -77,6 +79,13 @@ GPS_RATE_HZ = 10.0
 MAG_RATE_HZ = 50.0
 BARO_RATE_HZ = 50.0
 GROUND_TRUTH_RATE_HZ = 50.0
+#: Barometer noise (standard deviation, hPa; about 1.7 cm of altitude). PX4's ``DataValidator``
+#: (``src/modules/sensors/data_validator``) marks a sensor STALE after 100 consecutive samples
+#: equal to within 1e-6, and a noise-free pressure of a vehicle standing still is exactly that
+#: (float32 resolves 6e-5 hPa near 955 hPa, half a millimetre): seen on PX4 main as "BARO #0
+#: failed: STALE!", after which EKF2 lost its height reference, reset the height by 1.2 m and
+#: rollo's landing, flying on that estimate, climbed towards the ceiling for 11 s.
+BARO_NOISE_HPA = 0.002
 #: GPS accuracy reported (and added as noise to nothing: the position is the truth), m.
 GPS_EPH_M = 0.3
 GPS_EPV_M = 0.4
@@ -110,6 +119,9 @@ class Px4SimulatorBridge(PhysicsBridge):
         thrust: PX4's thrust model (``THR_MDL_FAC``).
         lockstep_timeout_s: how long to wait for PX4's outputs before stepping without them.
         battery_url: where the plant's ``BATTERY_STATUS`` goes (None: not sent).
+        seed: seed of the barometer's noise (:data:`BARO_NOISE_HPA`).
+        baro_noise_hpa: that noise's standard deviation (0: none; PX4 then fails the barometer
+            as stale whenever the vehicle stands still for 2 s).
     """
 
     def __init__(
@@ -122,8 +134,12 @@ class Px4SimulatorBridge(PhysicsBridge):
         thrust: Px4Thrust | None = None,
         lockstep_timeout_s: float = LOCKSTEP_TIMEOUT_S,
         battery_url: str | None = PX4_BATTERY_URL,
+        seed: int = 0,
+        baro_noise_hpa: float = BARO_NOISE_HPA,
     ) -> None:
         self.endpoint = url
+        self._baro_rng = np.random.default_rng(seed)
+        self.baro_noise_hpa = baro_noise_hpa
         super().__init__(plant, LAYOUTS["px4"], home or Home())
         self.url = url
         self.thrust = thrust or Px4Thrust()
@@ -165,8 +181,11 @@ class Px4SimulatorBridge(PhysicsBridge):
         fields = FIELDS_ALL_IMU
         if self.steps % self._every_mag == 0:
             fields |= FIELDS_MAG
+        pressure = s.pressure_hpa
         if self.steps % self._every_baro == 0:
             fields |= FIELDS_BARO
+            if self.baro_noise_hpa > 0.0:
+                pressure += float(self._baro_rng.normal(0.0, self.baro_noise_hpa))
         a, g, m = s.accel_frd_m_s2, s.gyro_frd_rad_s, s.mag_frd_gauss
         self._mav.hil_sensor_send(
             t_us,
@@ -179,7 +198,7 @@ class Px4SimulatorBridge(PhysicsBridge):
             float(m[0]),
             float(m[1]),
             float(m[2]),
-            s.pressure_hpa,
+            pressure,
             0.0,
             s.alt_msl_m,
             s.temperature_c,

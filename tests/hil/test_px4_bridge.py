@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import socket
 from collections.abc import Iterator
@@ -14,7 +15,14 @@ from rollocli.config import load_profile
 from rollocli.geometry import euler_from_quat_xyzw
 from rollocli.hil import Home, build_plant
 from rollocli.hil.frames import pressure_hpa
-from rollocli.hil.px4 import FIELDS_ACCEL, FIELDS_BARO, FIELDS_GYRO, FIELDS_MAG, Px4SimulatorBridge
+from rollocli.hil.px4 import (
+    BARO_NOISE_HPA,
+    FIELDS_ACCEL,
+    FIELDS_BARO,
+    FIELDS_GYRO,
+    FIELDS_MAG,
+    Px4SimulatorBridge,
+)
 from tests.hil.fake_firmware import FakePx4, QuadXHover, free_port
 
 PROFILE = load_profile()
@@ -75,6 +83,43 @@ def test_sensors_at_rest_on_the_floor(bridge: tuple[Px4SimulatorBridge, int]) ->
     assert down[-1].current_distance == pytest.approx(PROFILE.wheels.radius_m * 100, abs=2)
     assert up[-1].current_distance > up[-1].max_distance  # nothing above: no return
     assert px4.of_type("HIL_STATE_QUATERNION")
+
+
+def _longest_equal_run(values: list[float]) -> int:
+    """PX4's DataValidator rule: consecutive samples within 1e-6 of each other count as equal."""
+    run = longest = 0
+    for a, b in itertools.pairwise(values):
+        run = run + 1 if abs(a - b) < 1e-6 else 0
+        longest = max(longest, run)
+    return longest
+
+
+@pytest.mark.parametrize(("noise_hpa", "stale"), [(BARO_NOISE_HPA, False), (0.0, True)])
+def test_the_barometer_of_a_vehicle_at_rest_is_never_stale_to_px4(
+    noise_hpa: float, stale: bool
+) -> None:
+    """PX4 fails a barometer after 100 equal samples (2 s at 50 Hz); at rest on the floor the
+    truth's pressure is exactly that, so the bridge adds its seeded noise (0: the failure)."""
+    port = free_port(socket.SOCK_STREAM)
+    plant = build_plant("px4", PROFILE, seed=1)
+    sim = Px4SimulatorBridge(
+        plant, url=f"tcpin:127.0.0.1:{port}", speed=20.0, battery_url=None, baro_noise_hpa=noise_hpa
+    )
+    sim.start()
+    try:
+        px4 = FakePx4(port, _never)
+        px4.run(n_sensors=700)  # 2.8 s: 140 barometer samples
+    finally:
+        sim.close()
+        plant.close()
+    baro = [m.abs_pressure for m in px4.sensors if m.fields_updated & FIELDS_BARO == FIELDS_BARO]
+    settled = baro[10:]  # after the wheels settled
+    assert len(settled) > 120
+    assert (_longest_equal_run(settled) >= 100) is stale
+    z = float(PROFILE.wheels.radius_m)
+    assert float(np.mean(settled)) == pytest.approx(pressure_hpa(Home().alt_m + z), abs=0.002)
+    if not stale:
+        assert float(np.std(settled)) == pytest.approx(BARO_NOISE_HPA, rel=0.3)
 
 
 def test_lockstep_waits_for_each_answer(bridge: tuple[Px4SimulatorBridge, int]) -> None:
