@@ -30,6 +30,7 @@ from rollocli.link.safety import ParamGuard, Stance
 from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
 from rollocli.link.telemetry import ForwardedReadings
+from rollocli.link.yaw_lead import limit_yaw_lead
 from rollocli.mavlink.vocabulary import LandedState
 from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
 
@@ -278,7 +279,11 @@ class FlightSession(ForwardedReadings):
         if d.action is Action.SEND_ATTITUDE and d.attitude is not None:
             q = frame.quat_to_local(d.attitude.q_wb_xyzw)
             local = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
-            link.offboard.send_attitude_target(dataclasses.replace(d.attitude, q_wb_xyzw=local))
+            target = dataclasses.replace(d.attitude, q_wb_xyzw=local)
+            now = link.estimate() if link.autopilot is Autopilot.PX4 else None
+            if now is not None:  # PX4 in flight: heading lead capped (link/yaw_lead.py)
+                target = limit_yaw_lead(target, now.q_wb_xyzw)
+            link.offboard.send_attitude_target(target)
         elif d.action is Action.SEND_POSITION_HOLD and d.hold_p_world_m is not None:
             p = frame.point_to_local(d.hold_p_world_m)
             yaw = frame.yaw_to_local(d.hold_yaw_rad)
