@@ -49,6 +49,7 @@ from rollocli.config import load_mission, load_profile  # noqa: E402
 from rollocli.hil import LAYOUTS, Home  # noqa: E402
 from rollocli.hil.ardupilot import write_battery_script  # noqa: E402
 from rollocli.hil.motors import ArduPilotThrust  # noqa: E402
+from rollocli.plant.autopilot import ardupilot_params  # noqa: E402
 
 MISSION = "test_course"
 TARGET = 0.15
@@ -76,6 +77,8 @@ FLY_PARAMS = {
         # the remaining-flight-time failsafe would RTL at once; the charge-level ones stay.
         "COM_FLTT_LOW_ACT=1",
     ],
+    # + ardupilot_params(profile) (rollocli/plant/autopilot.py): ArduCopter's yaw and roll
+    # loops made the sim's rolling law (README: why; --param ATC_…=default runs without them).
     "ardupilot": ["GUID_OPTIONS=8", "FS_GCS_ENABLE=5", "MAV_GCS_SYSID=245"],
 }
 #: PX4 parameters that must be set before boot (``PX4_PARAM_<NAME>`` environment variables).
@@ -345,6 +348,8 @@ def run_one(
         if autopilot == "px4":
             hover = f"MPC_THR_HOVER={load_profile().hover_throttle:.3f}"
             params += [*_px4_geometry_params(), hover]
+        else:
+            params += [f"{k}={v:g}" for k, v in ardupilot_params(load_profile()).items()]
         # --param NAME=VALUE of the bench replaces the default of the same name (tuning runs).
         names = {o.split("=", 1)[0] for o in overrides}
         params = [p for p in params if p.split("=", 1)[0] not in names] + list(overrides)

@@ -20,6 +20,7 @@ __all__ = [
     "GRAVITY_M_S2",
     "Battery",
     "Controller",
+    "EmulatedAutopilot",
     "Estimator",
     "FlyingGains",
     "Frame",
@@ -276,6 +277,19 @@ class Rates:
 
 
 @dataclass(frozen=True)
+class EmulatedAutopilot:
+    """What the sim's emulated autopilot (``rollocli/plant/autopilot.py``) models of the firmware.
+
+    ``rollo`` (the default) keeps the collective thrust the boundary asks for and gives up yaw
+    first on saturation, as PX4 does. ``ardupilot`` uses ArduCopter's mixer instead, which raises
+    the collective for roll, pitch and yaw headroom (up to ``ATC_THR_MIX_MAX`` of the way to
+    hover): ``rollo sim`` then predicts what an ArduCopter drawing the same moments uses.
+    """
+
+    emulate: Literal["rollo", "ardupilot"] = spec(default="rollo")
+
+
+@dataclass(frozen=True)
 class Profile:
     """A validated vehicle profile."""
 
@@ -290,6 +304,7 @@ class Profile:
     sensors: Sensors
     controller: Controller
     rates: Rates
+    autopilot: EmulatedAutopilot = spec(default=EmulatedAutopilot())
     has_wheels: bool = spec(default=True)
     schema: str = spec(default="rollo.profile/1")
 

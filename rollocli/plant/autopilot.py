@@ -29,6 +29,10 @@ attitude estimate and body rates. Output is four rotor thrust commands. Two laws
 The mixer maps (collective thrust, M_x, M_y, M_z) to four rotor thrusts for the X layout
 (``profile.rotor_positions_m``, ``profile.rotor_spin``, ``k_m``); on saturation it keeps the
 collective thrust, then roll/pitch, and gives up yaw first (PX4 without airmode, simplified).
+With ``autopilot.emulate: ardupilot`` in the profile it is ArduCopter's mixer instead
+(:class:`ArduCopterMixer`), which raises the collective for attitude and yaw headroom.
+:func:`ardupilot_params` gives the ArduCopter parameters that make the real firmware's loops
+this module's rolling law.
 
 Integrators reset whenever ``target.profile`` changes, and freeze while the collective thrust is
 below a quarter of the weight (PX4 freezes them while its land detector says landed).
@@ -46,7 +50,15 @@ from rollocli.config.profile import Profile
 from rollocli.geometry.angles import d_s1
 from rollocli.vehicle.types import AttitudeTarget, ControlProfile
 
-__all__ = ["MAX_RATE_RP_RAD_S", "MAX_RATE_YAW_RAD_S", "Autopilot", "Mixer", "Quat"]
+__all__ = [
+    "MAX_RATE_RP_RAD_S",
+    "MAX_RATE_YAW_RAD_S",
+    "ArduCopterMixer",
+    "Autopilot",
+    "Mixer",
+    "Quat",
+    "ardupilot_params",
+]
 
 #: PX4 MC_ROLLRATE_MAX / MC_PITCHRATE_MAX (220 °/s).
 MAX_RATE_RP_RAD_S = math.radians(220.0)
@@ -162,6 +174,185 @@ class Mixer:
         return [min(max(base[i] + k * yaw[i], lo), hi) for i in range(4)]
 
 
+#: ArduCopter's defaults for its mixer (``AC_AttitudeControl_Multi`` ``ATC_THR_MIX_MAX``, the
+#: throttle/attitude priority it uses in flight and in GUIDED, and ``AP_MotorsMulticopter``
+#: ``MOT_YAW_HEADROOM`` / 1000).
+ARDUPILOT_THR_MIX_MAX = 0.5
+ARDUPILOT_YAW_HEADROOM = 0.2
+
+
+class ArduCopterMixer:
+    """ArduCopter's quad mixer (``AP_MotorsMatrix::output_armed_stabilizing``), in newtons.
+
+    Why it exists: rollo's own :class:`Mixer` keeps the collective thrust the boundary asks for
+    and gives up yaw first, as PX4 does without airmode. ArduCopter does not: it *raises* the
+    collective to ``-rpy_low`` (so that the lowest motor stays at or above zero for the roll,
+    pitch and yaw it was asked for), up to ``throttle_avg_max = max(thr, thr·(1 − mix) +
+    hover·mix)`` (``AC_AttitudeControl_Multi::get_throttle_avg_max``; in GUIDED, armed and not
+    landed, ``mix`` is ``ATC_THR_MIX_MAX``, at least 0.5). A Rollocopter rolling at throttle 0.2
+    with ArduCopter's hover 0.66 may so draw up to 0.43 for a spot turn. With
+    ``autopilot.emulate: ardupilot`` in the profile the sim uses this mixer, so ``rollo sim``
+    predicts what ArduCopter draws.
+
+    The port, per motor i with ArduPilot's factors normalised to ±0.5 per axis
+    (``normalise_rpy_factors``): ``rp_i = r·f_r,i + p·f_p,i``; yaw is limited to the room left at
+    ``best = min(0.5, throttle_avg_max)`` (``yaw_allowed``, never below ``MOT_YAW_HEADROOM``);
+    ``rpy_i = rp_i + y·f_y,i``; a scale ``s ≤ 1`` fits ``rpy_high − rpy_low`` into 1 and keeps
+    ``throttle_avg_max + s·rpy_low ≥ 0``; the collective is ``−s·rpy_low`` plus what is left of
+    the asked throttle above it (none when scaled), and motor i gets ``collective + s·rpy_i``.
+    Not modelled: thrust boost (a lost motor), battery compensation (``MOT_BAT_VOLT_MAX 0``),
+    and the slew of the mix between its minimum and maximum.
+
+    Inputs here are rollo's moments (N·m, body FLU). ArduPilot's normalised roll, pitch and yaw
+    are the moments over what one unit of each makes with this profile's rotors at full thrust
+    (``unit_moment_n_m``), so the same moment asks the same of either mixer. ArduPilot's yaw
+    factor is +1 for counter-clockwise motors in FRD; in FLU a counter-clockwise rotor's drag
+    turns the body clockwise, so the FLU factor is ``−0.5·spin``.
+
+    Args:
+        profile: rotor positions, spins, ``drag_torque_per_thrust_m``, thrust limits and the
+            hover throttle (ArduCopter's ``MOT_THST_HOVER``, which rollo advises to match).
+        thr_mix_max: ``ATC_THR_MIX_MAX``.
+        yaw_headroom: ``MOT_YAW_HEADROOM`` / 1000.
+        yaw_pd_max: ``ATC_RAT_YAW_PDMX``, the most yaw input the rate loop gives (0 there, and
+            ``inf`` here, is no limit); the sim's yaw moment is clipped to it before mixing.
+    """
+
+    def __init__(
+        self,
+        profile: Profile,
+        thr_mix_max: float = ARDUPILOT_THR_MIX_MAX,
+        yaw_headroom: float = ARDUPILOT_YAW_HEADROOM,
+        yaw_pd_max: float = math.inf,
+    ) -> None:
+        pos = np.asarray(profile.rotor_positions_m, dtype=float)
+        spin = np.asarray(profile.rotor_spin, dtype=float)
+        k_m = profile.rotors.drag_torque_per_thrust_m
+        raw = np.stack([pos[:, 1], -pos[:, 0], -spin], axis=1)
+        #: (4, 3) ArduPilot's roll, pitch, yaw factors per rotor, each axis normalised to ±0.5.
+        self.factors: list[list[float]] = (0.5 * raw / np.abs(raw).max(axis=0)).tolist()
+        self.max_rotor_n = profile.rotors.max_thrust_total_n / 4.0
+        self.min_rotor_n = profile.rotors.min_thrust_fraction * self.max_rotor_n
+        f = np.asarray(self.factors)
+        arm = np.stack([pos[:, 1], -pos[:, 0], -spin * k_m], axis=1)
+        #: Moment (N·m) one unit of ArduPilot's roll, pitch, yaw input makes, all rotors at most.
+        self.unit_moment_n_m: tuple[float, float, float] = tuple(  # type: ignore[assignment]
+            float(v) for v in (f * arm).sum(axis=0) * self.max_rotor_n
+        )
+        self.hover_throttle = profile.hover_throttle
+        self.thr_mix_max = float(thr_mix_max)
+        self.yaw_headroom = float(yaw_headroom)
+        self.yaw_pd_max = float(yaw_pd_max)
+        #: The last collective ArduPilot chose (``_throttle_out``, 0..1; MOTB.ThrOut in its log).
+        self.throttle_out = 0.0
+        self._effectiveness = np.vstack([np.ones(4), arm.T])
+
+    def wrench(self, rotor_thrust_n: ArrayLike) -> NDArray[np.float64]:
+        """Return [collective thrust N, M_x, M_y, M_z N·m] of four rotor thrusts (shape (4,))."""
+        return np.asarray(self._effectiveness @ np.asarray(rotor_thrust_n, dtype=float))
+
+    def throttle_avg_max(self, throttle: float) -> float:
+        """``get_throttle_avg_max``: the most the mixer may raise the collective to."""
+        thr = min(max(throttle, 0.0), 1.0)
+        mix = self.thr_mix_max
+        return max(thr, thr * max(0.0, 1.0 - mix) + self.hover_throttle * mix)
+
+    def mix(self, throttle: float, roll: float, pitch: float, yaw: float) -> list[float]:
+        """Four motor thrusts as fractions of full thrust, for ArduPilot's normalised inputs.
+
+        A line-by-line port of ``output_armed_stabilizing`` (no thrust boost, compensation 1).
+        Sets :attr:`throttle_out`.
+        """
+        throttle_max = 1.0
+        thr = min(max(throttle, 0.0), throttle_max)
+        avg_max = min(max(self.throttle_avg_max(thr), thr), throttle_max)
+        best_rpy = min(0.5, avg_max)
+        rp = [roll * f[0] + pitch * f[1] for f in self.factors]
+        yaw_allowed = 1.0
+        for i, f in enumerate(self.factors):
+            if f[2] != 0.0:
+                with_rp = best_rpy + rp[i]
+                room = 1.0 - with_rp if yaw * f[2] > 0.0 else with_rp
+                yaw_allowed = min(yaw_allowed, max(room, 0.0) / abs(f[2]))
+        yaw_allowed = max(yaw_allowed, self.yaw_headroom)
+        yaw = min(max(yaw, -yaw_allowed), yaw_allowed)
+        rpy = [rp[i] + yaw * f[2] for i, f in enumerate(self.factors)]
+        rpy_low, rpy_high = min(rpy), max(rpy)
+        scale = 1.0
+        if rpy_high - rpy_low > 1.0:
+            scale = 1.0 / (rpy_high - rpy_low)
+        if avg_max + rpy_low < 0.0:
+            scale = min(scale, -avg_max / rpy_low)
+        rpy_high *= scale
+        rpy_low *= scale
+        best_rpy = -rpy_low
+        adj = thr - best_rpy
+        if scale < 1.0 or adj < 0.0:
+            adj = 0.0
+        elif adj > 1.0 - (best_rpy + rpy_high):
+            adj = 1.0 - (best_rpy + rpy_high)
+        collective = best_rpy + adj
+        self.throttle_out = collective
+        return [collective + scale * v for v in rpy]
+
+    def allocate(self, thrust_n: float, moment_body_n_m: Sequence[float]) -> list[float]:
+        """Return four rotor thrusts (N) for a collective thrust and body moments, as ArduCopter.
+
+        The collective may come out higher than asked (see the class); the rotors are then held
+        within their limits, as the motor outputs are.
+        """
+        mx, my, mz = (float(v) for v in moment_body_n_m)
+        ux, uy, uz = self.unit_moment_n_m
+        throttle = float(thrust_n) / (4.0 * self.max_rotor_n)
+        yaw = min(max(mz / uz, -self.yaw_pd_max), self.yaw_pd_max)
+        out = self.mix(throttle, mx / ux, my / uy, yaw)
+        lo, hi = self.min_rotor_n, self.max_rotor_n
+        return [min(max(v * hi, lo), hi) for v in out]
+
+
+#: ArduCopter's roll-rate integrator limit rollo advises (``ATC_RAT_RLL_IMAX``, of ±1 roll).
+ARDUPILOT_ROLL_IMAX = 0.05
+
+
+def ardupilot_params(profile: Profile) -> dict[str, float]:
+    """ArduCopter parameters that make its attitude loops do what the sim's rolling law does.
+
+    Measured on ArduCopter 4.7-dev SITL with rollo's plant (``bench/firmware_in_loop.py``): with
+    ArduCopter's defaults the course's rolling took twice the sim's time and three times its
+    energy. Its yaw, a rate loop (``ATC_RAT_YAW_P`` 0.18) behind an input-shaped angle loop
+    (``ATC_ANG_YAW_P`` 4.5), is far less damped than the sim's rolling yaw PD and overshot each
+    turn on the spot by 30–40°; its mixer then raised the collective from rollo's ~0.15 to up to
+    0.43 for that yaw (:class:`ArduCopterMixer`), and its roll-rate integrator wound up to 0.27
+    against the wheels, which hold the roll (as PX4's did). So:
+
+    * ``ATC_RAT_YAW_P = kd / u_z`` and ``ATC_ANG_YAW_P = kp / kd`` from the profile's rolling
+      yaw PD (``controller.rolling.yaw``, N·m per rad and per rad/s), with ``u_z`` the yaw moment
+      of one unit of ArduCopter's yaw input (:attr:`ArduCopterMixer.unit_moment_n_m`): then
+      ``u_z · RAT_P · (ANG_P · e − ψ̇) = kp·e − kd·ψ̇``, the sim's law.
+    * ``ATC_RAT_YAW_PDMX = 2 · fixed_n / max_thrust``: the most yaw the sim's mixer can give at
+      the rolling thrust of a turn on the spot (``controller.rolling.thrust.fixed_n``) without
+      raising the collective, which the sim never does.
+    * ``ATC_RAT_RLL_IMAX =`` :data:`ARDUPILOT_ROLL_IMAX`: the sim's rolling roll law has no
+      integrator; 0.05 leaves flight trim (PX4's ``MC_RR_INT_LIM=0.05`` for the same wind-up).
+    * ``ATC_RATE_FF_ENAB = 0``: the sim follows rollo's attitude set-points directly; ArduCopter's
+      input shaping (acceleration limits, ``ATC_INPUT_TC``) otherwise lags each heading change.
+
+    Flight keeps ArduCopter's roll and pitch gains (its pitch rate loop is already the sim's
+    rolling pitch PID in these units: 0.135·4.5 ≈ 3.0 / 5.5 N·m per unit).
+    """
+    yaw = profile.controller.rolling.yaw
+    u_z = ArduCopterMixer(profile).unit_moment_n_m[2]
+    fixed_n = profile.controller.rolling.thrust.fixed_n
+    return {
+        "ATC_RAT_YAW_P": round(yaw.kd / u_z, 3),
+        # No derivative in the yaw PD: keep ArduCopter's angle gain rather than divide by zero.
+        "ATC_ANG_YAW_P": round(yaw.kp / yaw.kd, 3) if yaw.kd > 0.0 else 4.5,
+        "ATC_RAT_YAW_PDMX": round(2.0 * fixed_n / profile.rotors.max_thrust_total_n, 3),
+        "ATC_RAT_RLL_IMAX": ARDUPILOT_ROLL_IMAX,
+        "ATC_RATE_FF_ENAB": 0.0,
+    }
+
+
 class Autopilot:
     """The emulated attitude/rate loops and mixer (one update per physics step).
 
@@ -173,7 +364,11 @@ class Autopilot:
     def __init__(self, profile: Profile, dt_s: float) -> None:
         self.profile = profile
         self.dt_s = float(dt_s)
-        self.mixer = Mixer(profile)
+        #: rollo's mixer, or ArduCopter's with ``autopilot.emulate: ardupilot`` in the profile.
+        self.mixer: Mixer | ArduCopterMixer = Mixer(profile)
+        if profile.autopilot.emulate == "ardupilot":
+            pd_max = ardupilot_params(profile)["ATC_RAT_YAW_PDMX"]
+            self.mixer = ArduCopterMixer(profile, yaw_pd_max=pd_max)
         self._max_thrust_n = profile.rotors.max_thrust_total_n
         self._integrate_above_n = 0.25 * profile.weight_n
         self._d_alpha = self.dt_s / (self.dt_s + 1.0 / (2.0 * math.pi * D_TERM_CUTOFF_HZ))
