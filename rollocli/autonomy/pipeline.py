@@ -188,11 +188,16 @@ def rolling_speed_m_s(mission: Mission, profile: Profile) -> float:
 
 
 def _planner_options(mission: Mission, profile: Profile) -> GlobalPlannerOptions:
-    return GlobalPlannerOptions(
-        mobility=Mobility(mission.mobility.value),
-        flying_speed_m_s=flying_speed_m_s(mission),
-        rolling_speed_m_s=rolling_speed_m_s(mission, profile),
-    )
+    # Once per mission and profile (both frozen): the cruise speed's search costs ~1 ms, and
+    # every replan asks for these options.
+    cache: dict[Profile, GlobalPlannerOptions] = mission.__dict__.setdefault("_options", {})
+    if profile not in cache:
+        cache[profile] = GlobalPlannerOptions(
+            mobility=Mobility(mission.mobility.value),
+            flying_speed_m_s=flying_speed_m_s(mission),
+            rolling_speed_m_s=rolling_speed_m_s(mission, profile),
+        )
+    return cache[profile]
 
 
 def _mission_view(mission: Mission, profile: Profile, boxes_known: bool) -> MapView:

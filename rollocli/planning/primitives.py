@@ -141,29 +141,61 @@ class ObstaclePoints:
         """
         pts = np.asarray(cloud_m, dtype=float).reshape(-1, 3)
         if voxels_m is not None:
-            pts = np.vstack([pts, np.asarray(voxels_m, dtype=float).reshape(-1, 3)])
-        keep = np.ones(pts.shape[0], dtype=bool)
+            pts = np.concatenate([pts, np.asarray(voxels_m, dtype=float).reshape(-1, 3)])
+        keep: NDArray[np.bool_] | None = None
         if center_m is not None and crop_radius_m is not None:
             d = pts - np.asarray(center_m, dtype=float).reshape(3)
-            keep &= np.einsum("ij,ij->i", d, d) <= crop_radius_m * crop_radius_m
+            keep = np.einsum("ij,ij->i", d, d) <= crop_radius_m * crop_radius_m
         if min_z_m is not None:
-            keep &= pts[:, 2] > min_z_m
+            above = pts[:, 2] > min_z_m
+            keep = above if keep is None else keep & above
         if max_z_m is not None:
-            keep &= pts[:, 2] < max_z_m
-        pts = pts[np.flatnonzero(keep)]
+            below = pts[:, 2] < max_z_m
+            keep = below if keep is None else keep & below
+        if keep is not None:
+            pts = pts[np.flatnonzero(keep)]
         if pts.shape[0] == 0:
             return cls(pts, None, z_scale)
         # One point per 5 cm cell (the first, a real return): a wall a metre away holds a
         # return every 2–3 cm, and the tree and its queries cost by the point.
-        cell = np.floor(pts / _THIN_M).astype(np.int64)
-        cell -= cell.min(axis=0)
-        span = cell.max(axis=0) + 1
-        key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
-        _, first = np.unique(key, return_index=True)
-        pts = pts[np.sort(first)]
+        pts = pts[_first_per_cell(pts, _THIN_M)]
         scaled = pts * np.array([1.0, 1.0, z_scale]) if z_scale != 1.0 else pts
-        # Leaves of 32 points: queries ~30 % faster than the default 16 on lidar-dense walls.
-        return cls(pts, cKDTree(scaled, leafsize=32), z_scale)
+        # Leaves of 32 points, split at the midpoint of the box rather than the median and
+        # without shrinking each node's box to its points: the build is about twice as fast and
+        # the queries no slower on these lidar-dense walls (measured on a hybrid lap's trees:
+        # build + queries 0.50 s against 0.66 s with scipy's defaults at 32 points). The
+        # neighbours found are the same whatever the tree's shape (an exact search).
+        tree = cKDTree(scaled, leafsize=32, balanced_tree=False, compact_nodes=False)
+        return cls(pts, tree, z_scale)
+
+
+#: Above this many cells :func:`_first_per_cell` sorts instead of using a scratch table.
+_TABLE_CELLS = 1 << 22
+
+
+def _first_per_cell(pts: NDArray[np.float64], cell_m: float) -> NDArray[np.intp]:
+    """Indices (ascending) of the first point (N, 3) in each cubic cell of edge ``cell_m``.
+
+    The cells' ids are written into a table in reverse order, so that each cell keeps its
+    first point (numpy assigns repeated indices in order, the last write wins); a point is kept
+    when the table holds its own position. That is ``np.unique(key, return_index=True)``
+    without its sort, and the same indices; a spread of points whose cells would need a table
+    of more than :data:`_TABLE_CELLS` entries falls back to ``np.unique``.
+    """
+    cell = np.floor(pts / cell_m).astype(np.int64)
+    # floor is monotonic: the least cell of each axis is the cell of the least coordinate.
+    lo = np.floor(pts.min(axis=0) / cell_m).astype(np.int64)
+    cell -= lo
+    span = cell.max(axis=0) + 1
+    key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
+    size = int(span[0]) * int(span[1]) * int(span[2])
+    if size > _TABLE_CELLS:
+        _, first = np.unique(key, return_index=True)
+        return np.sort(first)
+    position = np.arange(key.shape[0], dtype=np.intp)
+    table = np.empty(size, dtype=np.intp)
+    table[key[::-1]] = position[::-1]
+    return np.flatnonzero(table[key] == position)
 
 
 @dataclass(frozen=True)
@@ -303,17 +335,9 @@ class LocalPlanner:
         crop = self.crop_radius_m()
         voxels = None
         if local_map is not None:
-            voxels = local_map.occupied_points_m(p, crop)
-            if voxels.shape[0] and cloud.shape[0]:
-                shape = np.array(local_map.shape)
-                vi = local_map.index_of(voxels)
-                ci = local_map.index_of(cloud)
-                ci = ci[local_map.contains_index(ci)]
-                vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
-                ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
-                has_point = np.zeros(local_map.size, dtype=bool)  # np.isin by a lookup table
-                has_point[ckey] = True
-                voxels = voxels[np.flatnonzero(~has_point[vkey])]
+            voxels = local_map.occupied_points_m(
+                p, crop, without_m=cloud if cloud.shape[0] else None
+            )
         z_scale = 1.0 if mode is Mode.ROLLING else self.radius_m(mode) / self.half_height_m()
         return ObstaclePoints.build(cloud, voxels, p, crop, min_z, max_z, z_scale)
 

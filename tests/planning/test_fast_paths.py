@@ -1,0 +1,111 @@
+"""Speed-only code paths against the plain code they replace, on seeded random inputs.
+
+Each fast path must give exactly what the slower code gave (same points, same order), since the
+runs' figures are compared bit for bit before and after a speed change.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from rollocli.config import load_profile
+from rollocli.mapping import LocalMap, OccupancyMap
+from rollocli.planning import LocalPlanner, ObstaclePoints
+from rollocli.planning import primitives as prim
+from rollocli.vehicle import Mode
+
+
+def _thinned_by_unique(pts: np.ndarray, cell_m: float) -> np.ndarray:
+    """The thinning as it was: np.unique's first index per cell, sorted."""
+    cell = np.floor(pts / cell_m).astype(np.int64)
+    cell -= cell.min(axis=0)
+    span = cell.max(axis=0) + 1
+    key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
+    _, first = np.unique(key, return_index=True)
+    return np.sort(first)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_first_per_cell_matches_unique(seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 4000))
+    # Clustered points (many per cell, as a wall's returns) around a random offset, some far.
+    pts = rng.normal(0.0, 0.3, (n, 3)) + rng.uniform(-50.0, 50.0, 3)
+    pts[: n // 3] = np.round(pts[: n // 3] / 0.05) * 0.05  # points on cell boundaries too
+    expected = _thinned_by_unique(pts, 0.05)
+    got = prim._first_per_cell(pts, 0.05)
+    assert np.array_equal(got, expected)
+    assert got.shape[0] < n or n < 50  # the clusters do share cells
+    # The fallback for spreads too wide for a table gives the same.
+    monkeypatch.setattr(prim, "_TABLE_CELLS", 1)
+    assert np.array_equal(prim._first_per_cell(pts, 0.05), expected)
+
+
+def _voxels_without_cloud_as_before(
+    local: LocalMap, cloud: np.ndarray, p: np.ndarray, crop: float
+) -> np.ndarray:
+    """The cloud's voxels removed from the occupied ones as the planner did (a lookup table)."""
+    voxels = local.occupied_points_m(p, crop)
+    shape = np.array(local.shape)
+    vi = local.index_of(voxels)
+    ci = local.index_of(cloud)
+    ci = ci[local.contains_index(ci)]
+    vkey = (vi[:, 0] * shape[1] + vi[:, 1]) * shape[2] + vi[:, 2]
+    ckey = (ci[:, 0] * shape[1] + ci[:, 1]) * shape[2] + ci[:, 2]
+    has_point = np.zeros(local.size, dtype=bool)
+    has_point[ckey] = True
+    return voxels[np.flatnonzero(~has_point[vkey])]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_occupied_points_without_cloud_matches_lookup(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    p = np.array([5.0, 4.0, 0.2]) + rng.uniform(-0.5, 0.5, 3)
+    local = LocalMap(p)
+    local.logodds[:] = rng.uniform(-1.0, 1.0, local.shape).astype(np.float32)
+    local.observed[:] = rng.random(local.shape) < 0.7
+    # A cloud partly in occupied voxels, partly outside the window and the crop cube.
+    cloud = p + rng.normal(0.0, 1.5, (3000, 3))
+    crop = 2.0
+    expected = _voxels_without_cloud_as_before(local, cloud, p, crop)
+    got = local.occupied_points_m(p, crop, without_m=cloud)
+    assert np.array_equal(got, expected)
+    assert got.shape[0] < local.occupied_points_m(p, crop).shape[0]  # some were removed
+    # Without a centre: the whole grid (floor layer excluded), as obstacle_mask gives it.
+    whole = local.occupied_points_m()
+    assert np.array_equal(whole, local.voxel_centers_m(np.argwhere(local.obstacle_mask())))
+
+
+def test_tree_shape_does_not_change_the_neighbours() -> None:
+    """The planner's tree (midpoint splits, loose boxes) finds what scipy's default tree does."""
+    rng = np.random.default_rng(7)
+    cloud = rng.normal(0.0, 1.0, (4000, 3)) + np.array([5.0, 4.0, 1.0])
+    planner = LocalPlanner(load_profile())
+    p = np.array([5.0, 4.0, 1.0])
+    obstacles = planner.obstacles(cloud, None, p, Mode.FLYING)
+    assert obstacles.tree is not None
+    default = cKDTree(obstacles.points_m * np.array([1.0, 1.0, obstacles.z_scale]))
+    q = p + rng.normal(0.0, 1.0, (500, 3))
+    for k in (1, 8):
+        d_new, i_new = obstacles.tree.query(q, k=k, distance_upper_bound=0.8)
+        d_old, i_old = default.query(q, k=k, distance_upper_bound=0.8)
+        assert np.array_equal(d_new, d_old)
+        assert np.array_equal(i_new, i_old)
+    empty = ObstaclePoints.build(np.empty((0, 3)))
+    assert empty.tree is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_grouping_of_end_voxels_matches_unique(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    m = OccupancyMap(((0.0, 0.0, 0.0), (10.0, 8.0, 2.0)), 0.1)
+    n = int(rng.integers(1, 6000))
+    voxels = rng.integers(0, m.size, int(rng.integers(1, n + 1)))
+    flat = voxels[rng.integers(0, voxels.shape[0], n)].astype(np.intp)
+    expected = np.unique(flat, return_index=True, return_counts=True)
+    got = m._group(flat)
+    for a, b in zip(got, expected, strict=True):
+        assert np.array_equal(a, b)
+    assert not m._ids.any()  # the scratch is left clean for the next scan
