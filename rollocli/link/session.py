@@ -26,11 +26,11 @@ from rollocli.errors import LinkError
 from rollocli.geometry.frames import MissionFrame, quat_from_euler_xyzw, yaw_from_quat_xyzw
 from rollocli.link.errors import CommandRefusedError, PreflightRefusedError
 from rollocli.link.protocol import Autopilot, FlightMode
+from rollocli.link.px4_targets import px4_target
 from rollocli.link.safety import ParamGuard, Stance
 from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Decision, Phase, Supervisor
 from rollocli.link.telemetry import ForwardedReadings
-from rollocli.link.yaw_lead import limit_yaw_lead
 from rollocli.mavlink.vocabulary import LandedState
 from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
 
@@ -281,8 +281,8 @@ class FlightSession(ForwardedReadings):
             local = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
             target = dataclasses.replace(d.attitude, q_wb_xyzw=local)
             now = link.estimate() if link.autopilot is Autopilot.PX4 else None
-            if now is not None:  # PX4 in flight: heading lead capped (link/yaw_lead.py)
-                target = limit_yaw_lead(target, now.q_wb_xyzw)
+            if now is not None:  # what the target means to PX4 (link/px4_targets.py)
+                target = px4_target(target, now.q_wb_xyzw)
             link.offboard.send_attitude_target(target)
         elif d.action is Action.SEND_POSITION_HOLD and d.hold_p_world_m is not None:
             p = frame.point_to_local(d.hold_p_world_m)
