@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -21,6 +22,7 @@ from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
 from rollocli.control.setpoint import ArcFollowing, rolling_follow
+from rollocli.control.takeoff import TakeoffShape
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
@@ -41,14 +43,16 @@ from rollocli.planning import (
     plan,
 )
 from rollocli.planning.speed import (
+    HOP_ACCEL_M_S2,
     RollingSpeedPlan,
     SpeedLimits,
     cruise_speed_m_s,
+    hop_speed_m_s,
     path_node_speeds,
     rolling_speed_plan,
     rolling_stretches,
 )
-from rollocli.power.landing import landed_hold_j
+from rollocli.power.landing import landed_hold_j, landing_descent_s
 from rollocli.recording import (
     TOPIC_LOCAL_PLAN,
     TOPIC_PATH,
@@ -98,8 +102,20 @@ LANDING_SNAP_M = 0.3
 #: A rolling leg this short (m) is planned on through its goal to the next one.
 THROUGH_WAYPOINT_M = 3.0
 
-#: Horizontal speed of a hybrid run's hops over obstacles.
+#: Horizontal speed the planners price and shape a hybrid run's hops with (the search's hop
+#: decisions and the flying primitives were set with it; the vehicle cruises faster:
+#: :func:`flight_cruise_m_s`).
 HOP_SPEED_M_S = 0.6
+
+#: A flight speeds up and brakes at this rate (m/s², see ``Autonomy._flying_speed``): 0.15 g,
+#: a 9° tilt, what the flying cascade's velocity loop tracks with its feed-forward.
+FLIGHT_ACCEL_M_S2 = HOP_ACCEL_M_S2
+#: ... and brakes to a stop this short of where it must stop (the landing is asked for within
+#: ``AutonomyOptions.landing_distance_m``, 8 cm, of its spot).
+FLIGHT_STOP_MARGIN_M = 0.03
+#: ... beginning to brake this long early (s): the local plan's 0.1 s period and the velocity
+#: loop's lag behind its feed-forward.
+FLIGHT_LAG_S = 0.2
 
 
 class Outcome(enum.Enum):
@@ -164,12 +180,28 @@ def _prior(mission: Mission) -> OccupancyMap | None:
 
 
 def flying_speed_m_s(mission: Mission) -> float:
-    """Horizontal flying speed: the paper's 0.3 m/s when flying only, quicker hops when hybrid.
+    """The flying speed the planners price and shape flights with (m/s).
 
-    The paper compares rolling and flying at 0.3 m/s; a hybrid run flies only to hop, and a
-    hop's energy is hover power × its duration, so hops go at :data:`HOP_SPEED_M_S`.
+    The paper's 0.3 m/s when flying only; a hybrid run's hops at :data:`HOP_SPEED_M_S`. The
+    search's hop decisions (issue 10) and the local planner's flying primitives were set with
+    these; what the vehicle flies is :func:`flight_cruise_m_s`, and the mission's estimate
+    prices that (:func:`estimate_mission`).
     """
     return HOP_SPEED_M_S if mission.mobility is Mobility.HYBRID else NOMINAL_SPEED_M_S
+
+
+def flight_cruise_m_s(mission: Mission, profile: Profile) -> float:
+    """The speed a flight cruises at (m/s): the paper's 0.3 m/s flying only, else the hop's.
+
+    A hybrid run flies only to hop, and a hop's energy is hover power × its duration (the
+    plant's flying power is flat in speed), so hops go at the fastest speed their limits allow
+    (:func:`rollocli.planning.speed.hop_speed_m_s`: 1.4 m/s with the bundled profile), speeding
+    up and braking at :data:`FLIGHT_ACCEL_M_S2` (``Autonomy._flying_speed``). Flying only
+    reproduces the paper's comparison at its 0.3 m/s.
+    """
+    if mission.mobility is Mobility.HYBRID:
+        return hop_speed_m_s(profile)
+    return NOMINAL_SPEED_M_S
 
 
 def rolling_limits(mission: Mission, profile: Profile) -> SpeedLimits:
@@ -288,16 +320,28 @@ def estimate_mission(
     )
     limits = rolling_limits(mission, profile)
     view = _mission_view(mission, profile, boxes_known)
+    stretches = rolling_stretches([n for leg in legs for n in leg.nodes])
+    # Every stretch but the last ends in a take-off, which is asked for while still rolling
+    # (AutonomyOptions.transition_distance_m short of the spot): it does not stop first.
     rolling = tuple(
         rolling_speed_plan(
-            s, profile, limits, clearance_m=view.distance_at(_axle_points(s, profile)).tolist()
+            s,
+            profile,
+            limits,
+            clearance_m=view.distance_at(_axle_points(s, profile)).tolist(),
+            end_speed_m_s=math.inf if k < len(stretches) - 1 else 0.0,
         )
-        for s in rolling_stretches([n for leg in legs for n in leg.nodes])
+        for k, s in enumerate(stretches)
     )
     rolled = sum(leg.rolling_distance_m for leg in legs)
     other_j = sum(leg.estimated_energy_j for leg in legs) - rolled * energy.rolling_j_per_m
     other_s = sum(leg.estimated_time_s for leg in legs) - rolled / energy.rolling_speed_m_s
     turn = sum(float(r.corner_rad[r.spot_turn].sum()) for r in rolling)
+    cruise = flight_cruise_m_s(mission, profile)
+    for leg in legs:
+        dj, ds = _flight_as_flown(leg.nodes, profile, energy, cruise)
+        other_j += dj
+        other_s += ds
     # The search prices a landing's hold at hover power; the vehicle lets its thrust down on the
     # wheels (control/hybrid.py): the estimate says what the hold really costs.
     hold_s = profile.controller.mode.landed_hold_s
@@ -314,6 +358,85 @@ def estimate_mission(
         turn,
         rolling,
     )
+
+
+#: The take-off's z velocity loop lags its ramp by about 1 / k_p (velocity_z kp 4: 0.25 s).
+TAKEOFF_LAG_S = 0.25
+
+
+def _trapezoid_s(length_m: float, cruise_m_s: float, accel_m_s2: float) -> float:
+    """Time to cover ``length_m`` from rest to rest, speeding up and braking at ``accel_m_s2``."""
+    if length_m <= 0.0:
+        return 0.0
+    if length_m >= cruise_m_s**2 / accel_m_s2:
+        return length_m / cruise_m_s + cruise_m_s / accel_m_s2
+    return 2.0 * math.sqrt(length_m / accel_m_s2)
+
+
+def _flight_as_flown(
+    nodes: list[tuple[float, float, float, Mode]],
+    profile: Profile,
+    energy: EnergyModel,
+    cruise_m_s: float,
+) -> tuple[float, float]:
+    """What the search's pricing of a leg's flights misses, as (energy J, time s) to add.
+
+    The search prices a flight's horizontal part at :func:`flying_speed_m_s` with no speeding
+    up or braking, and its descents at the touch-down rate. The vehicle flies each run of
+    flying nodes from rest to rest at :func:`flight_cruise_m_s`, ramping at
+    :data:`FLIGHT_ACCEL_M_S2` (``Autonomy._flying_speed``: a trapezoid over the run's
+    horizontal length), and lands from the flight's level at the landing's descent rule
+    (``Autonomy._landing_from_here``, :func:`rollocli.power.landing.landing_descent_s`) where the
+    path's last flying nodes stand over its landing spot. Climbs and take-offs keep the search's
+    price. Every second is hover power.
+    """
+    hover_w = energy.flying_power_w
+    add_s = add_j = 0.0
+    k = 0
+    while k < len(nodes):
+        if nodes[k][3] is not Mode.FLYING:
+            k += 1
+            continue
+        end = k
+        while end + 1 < len(nodes) and nodes[end + 1][3] is Mode.FLYING:
+            end += 1
+        run = nodes[k : end + 1]
+        horizontal = sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in itertools.pairwise(run))
+        add_s += _trapezoid_s(horizontal, cruise_m_s, FLIGHT_ACCEL_M_S2)
+        add_s -= horizontal / energy.flying_speed_m_s
+        if k > 0 and nodes[k - 1][3] is Mode.ROLLING:
+            # The take-off's throttle and climb-rate ramp (control/takeoff.py) and the z loop's
+            # lag behind it. The take-off ends climbing at its rate, and the climb up the nodes
+            # above the spot coasts on while the flight speeds up: it overlaps the horizontal
+            # trapezoid (the search prices it apart, at the primitives' 30° slope).
+            add_s += TakeoffShape().ramp_s / 2.0 + TAKEOFF_LAG_S
+            j = k
+            while (
+                j < end
+                and math.hypot(run[j + 1 - k][0] - run[0][0], run[j + 1 - k][1] - run[0][1]) < 1e-6
+            ):
+                dz = run[j + 1 - k][2] - run[j - k][2]
+                if dz > 0:
+                    add_j -= energy.climb_j(dz) - hover_w * dz / energy.climb_rate_m_s
+                    add_s -= dz / energy.climb_rate_m_s
+                j += 1
+        landing = end + 1 < len(nodes) and nodes[end + 1][3] is Mode.ROLLING
+        if landing:
+            spot = nodes[end + 1]
+            # The flying nodes straight above the spot: the level landing descends them all.
+            i = end
+            while (
+                i > k
+                and math.hypot(run[i - k - 1][0] - spot[0], run[i - k - 1][1] - spot[1]) < 1e-6
+            ):
+                i -= 1
+            searched = (
+                sum(max(a[2] - b[2], 0.0) for a, b in itertools.pairwise(nodes[i : end + 2]))
+                / energy.descent_rate_m_s
+            )
+            add_s += landing_descent_s(profile, nodes[i][2] - spot[2]) - searched
+        k = end + 1
+    return add_j + hover_w * add_s, add_s
 
 
 def _fillet(
@@ -442,6 +565,8 @@ class Autonomy:
         self._takeoff_votes = 0
         self._waypoint_node = 0
         self._roll_speed_m_s = 0.0
+        self._fly_speed_m_s: float | None = None
+        self._cruise_m_s = flight_cruise_m_s(mission, profile)
         self._transition_ahead = False
 
     # --- scheduling -------------------------------------------------------------------------
@@ -589,6 +714,62 @@ class Autonomy:
         need = self.envelope.rolling_radius_m + ARC_CLEARANCE_M
         return bool(float(self._view.distance_at(below)) >= need)
 
+    def _landing_from_here(self, p: NDArray[np.float64], lg: LocalGoal) -> LocalGoal:
+        """The landing's local goal raised to the flight's level when the column below is free.
+
+        The path reaches a landing spot level and then comes down by the lattice's flight layers,
+        so the follower used to sink the last 0.2 m in flight, along primitives at most 30° steep
+        at the hop speed (about 0.3 m/s down), before the landing sank the rest at its touch-down
+        rate. Every second of it is hover power. The landing descends faster than any in-flight
+        primitive (:func:`rollocli.power.landing.landing_descent_rate_m_s`: fast high up, the
+        touch-down rate near the ground), so the flight stays at the path's level (its highest
+        flying node between the vehicle and the spot) to above the spot and
+        the landing takes the whole descent, when the vehicle's flight envelope fits every voxel
+        of the column from the spot's flight node up to that level on the accumulated map (the
+        local planner still checks the level approach against the scans). Otherwise the path's
+        own local goal is kept.
+        """
+        view, path = self._view, self.progress.path
+        if view is None or path is None:
+            return lg
+        ahead = [n[2] for n in path.nodes[self.progress.path_index :] if n[3] is Mode.FLYING]
+        bottom = float(lg.point_m[2])
+        top = max(ahead, default=bottom)
+        if top <= bottom + 1e-6:
+            return lg
+        m = view.occupancy
+        heights = [*np.arange(bottom, top, m.resolution_m), top]
+        column = np.array([[lg.point_m[0], lg.point_m[1], z] for z in heights])
+        idx = m.index_of(column)
+        if not bool(np.all(m.contains_index(idx))):
+            return lg
+        free = view.flight_distance_m[idx[:, 0], idx[:, 1], idx[:, 2]]
+        if float(np.min(free)) < self.envelope.rolling_radius_m:
+            return lg
+        return LocalGoal(np.array([lg.point_m[0], lg.point_m[1], top]), lg.mode, True)
+
+    def _flight_stop_m(self, p: NDArray[np.float64]) -> float | None:
+        """Horizontal distance along the path to where the flight stops (its last flying node:
+        a landing spot or the goal), or None when that is out of the path."""
+        path = self.progress.path
+        if path is None or not path.nodes:
+            return None
+        i = self.progress.path_index
+        xy = [p[:2]]
+        for n in path.nodes[i:]:
+            if n[3] is not Mode.FLYING:
+                break
+            xy.append(np.array(n[:2]))
+        if len(xy) < 2:
+            return None
+        pts = np.array(xy, dtype=float)
+        # From the vehicle to the first node ahead of it, then along the nodes.
+        ahead = pts[1:]
+        if len(ahead) > 1 and float(np.dot(ahead[1] - ahead[0], ahead[0] - pts[0])) < 0.0:
+            ahead = ahead[1:]  # the nearest node is behind the vehicle
+        legs = np.diff(np.vstack([pts[:1], ahead]), axis=0)
+        return float(np.sum(np.hypot(legs[:, 0], legs[:, 1])))
+
     def _through_waypoint(self, view: MapView, path: HybridPath) -> HybridPath:
         """The path on through the goal to the next one, when the goal is a rolling waypoint.
 
@@ -680,6 +861,8 @@ class Autonomy:
             # A path joined through the goal: the local goal stops at the goal until it is
             # reached (the primitives would cut the corner past it, or leave it behind).
             lg = LocalGoal(np.array(path.nodes[w][:3]), path.nodes[w][3], False)
+        if mode is Mode.FLYING and lg.mode is Mode.ROLLING and lg.mode_change_ahead:
+            lg = self._landing_from_here(p, lg)
         self.progress.local_goal_m = lg.point_m
         self._transition_ahead = lg.mode_change_ahead
         plan_mode = mode if mode in (Mode.ROLLING, Mode.FLYING) else self.progress.wanted_mode
@@ -704,6 +887,14 @@ class Autonomy:
         if wanted is not plan_mode or mode in (Mode.TAKING_OFF, Mode.LANDING):
             # A transition: the mode manager flies it; hold here meanwhile.
             self._setpoint = MotionSetpoint.hold(t_s, p, wanted, yaw_rad=yaw)
+            if mode is Mode.TAKING_OFF and wanted is Mode.FLYING:
+                # What the flight starts from once the take-off ends, until the next local plan:
+                # the climb going on at the take-off's rate (a hold here would brake the climb
+                # to a stop and pull the vehicle back down to where this plan saw it).
+                climb = np.array([0.0, 0.0, self.profile.controller.mode.takeoff_climb_rate_m_s])
+                self._setpoint = MotionSetpoint(
+                    t_s, p, climb, np.zeros(3), yaw, None, False, Mode.FLYING
+                )
             return
         obstacles = self.local_planner.obstacles(
             self._cloud_world,
@@ -785,6 +976,7 @@ class Autonomy:
         to_goal = float(np.linalg.norm(goal_m - p))
         options = self.local_planner.options
         if mode is Mode.ROLLING:
+            self._fly_speed_m_s = None
             # control/setpoint.py: an arc along the primitive where its course clears the vehicle
             # by ARC_CLEARANCE_M, else stop and turn on the spot past 25°.
             clear = (
@@ -823,9 +1015,50 @@ class Autonomy:
                 kp * float(np.linalg.norm(sp.p_world_m[:2] - p[:2])) if moving else 0.0
             )
             return sp
-        speed = options.flying_speed_m_s * min(1.0, to_goal / 0.5)
+        speed, accel = self._flying_speed(p, goal_m)
         yaw = math.atan2(u[1], u[0]) if math.hypot(u[0], u[1]) > 0.3 else None
-        return MotionSetpoint(t_s, p, speed * u, np.zeros(3), yaw, None, False, mode)
+        return MotionSetpoint(t_s, p, speed * u, accel * u, yaw, None, False, mode)
+
+    def _flying_speed(
+        self, p: NDArray[np.float64], goal_m: NDArray[np.float64]
+    ) -> tuple[float, float]:
+        """The flight's speed and its feed-forward acceleration along the primitive: a trapezoid.
+
+        A flight spends hover power whatever its speed, so a hop's energy is its time. The
+        speed rises at :data:`FLIGHT_ACCEL_M_S2` from what the vehicle has (with that
+        acceleration as the cascade's feed-forward, so that the velocity loop does not lag a
+        second behind a step), cruises at the flying speed, and brakes at the same rate into
+        the point where the flight must stop (a landing's spot, or the goal at the path's end;
+        the distance is measured along the path): ``v ≤ √(2 a (d − d_0 − v τ))``,
+        :data:`FLIGHT_STOP_MARGIN_M` short of it and :data:`FLIGHT_LAG_S` early (the velocity
+        loop's lag, and the local plan's period). The old rule, a linear slow-down over the last
+        0.5 m to the local goal (``v ∝ d``), crept up to a landing spot at a few cm/s for a
+        second or more.
+        """
+        est = self.vehicle.estimate()
+        v_now = 0.0 if est is None else float(np.linalg.norm(est.v_world_m_s))
+        if self._fly_speed_m_s is None:
+            # The speed along where the flight goes (a take-off's climb is mostly not).
+            d = goal_m - p
+            n = float(np.linalg.norm(d))
+            along = 0.0 if est is None or n < 1e-6 else float(np.dot(est.v_world_m_s, d) / n)
+            self._fly_speed_m_s = max(along, 0.0)
+        dt = 1.0 / self.options.local_rate_hz
+        previous = self._fly_speed_m_s
+        top = self._cruise_m_s
+        speed = min(top, previous + FLIGHT_ACCEL_M_S2 * dt)
+        stop = self._flight_stop_m(p)
+        if stop is None:
+            stop = float(np.linalg.norm(goal_m - p)) if self._local_goal_is_end() else math.inf
+        # Braking is judged on the speed the vehicle has, which lags the command.
+        room = max(stop - FLIGHT_STOP_MARGIN_M - max(previous, v_now) * FLIGHT_LAG_S, 0.0)
+        braking = math.sqrt(2.0 * FLIGHT_ACCEL_M_S2 * room)
+        speed = min(speed, braking)
+        accel = min(max((speed - previous) / dt, -FLIGHT_ACCEL_M_S2), FLIGHT_ACCEL_M_S2)
+        if v_now > braking:
+            accel = -FLIGHT_ACCEL_M_S2  # behind the braking curve: the whole braking now
+        self._fly_speed_m_s = speed
+        return speed, accel
 
     def _path_ahead(self, p: NDArray[np.float64], yaw_rad: float) -> NDArray[np.float64] | None:
         """The global path's rolling nodes ahead, as a course to pursue, when its arc is clear.
@@ -933,10 +1166,19 @@ class Autonomy:
                 t_s, estimate.p_world_m, start_mode, yaw_rad=yaw_from_quat_xyzw(estimate.q_wb_xyzw)
             )
         sp = self._setpoint
+        p_m, v_m_s = sp.p_world_m, sp.v_world_m_s
+        if sp.mode is Mode.FLYING and not sp.velocity_only and mode is Mode.FLYING:
+            # A flight's set-point is a point of a trajectory (PX4's trajectory set-point:
+            # position, velocity, acceleration): between two local plans it runs on along its
+            # velocity and acceleration, so that the position loop does not pull the vehicle
+            # back to where it was when the plan was made (at 1 m/s, 10 cm after 0.1 s).
+            dt = min(max(t_s - sp.t_s, 0.0), 1.0 / self.options.local_rate_hz)
+            p_m = p_m + v_m_s * dt + 0.5 * sp.a_world_m_s2 * dt * dt
+            v_m_s = v_m_s + sp.a_world_m_s2 * dt
         return MotionSetpoint(
             t_s,
-            sp.p_world_m,
-            sp.v_world_m_s,
+            p_m,
+            v_m_s,
             sp.a_world_m_s2,
             sp.yaw_rad,
             sp.yaw_rate_rad_s,

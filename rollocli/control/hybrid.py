@@ -125,7 +125,7 @@ class HybridController:
             self._last_terms = self._rolling.last_terms
             return target
 
-        flying_sp = self._modes.transition_setpoint(t_s, state)
+        flying_sp = self._modes.transition_setpoint(t_s, state, clearance_down_m)
         if flying_sp is None:
             flying_sp = self._flying_setpoint(setpoint, state)
         taking_off = mode is Mode.TAKING_OFF  # the ramp shapes it (control/takeoff.py)

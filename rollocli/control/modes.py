@@ -34,6 +34,7 @@ from rollocli.control.flying import FlyingSetpoint
 from rollocli.control.setpoint import MotionSetpoint
 from rollocli.errors import UsageError
 from rollocli.geometry import yaw_from_quat_xyzw
+from rollocli.power.landing import landing_descent_rate_m_s
 from rollocli.vehicle import Mode, StateEstimate
 
 __all__ = ["ModeManager"]
@@ -163,13 +164,18 @@ class ModeManager:
             self._t_enter_s = t_s
             self._low_since_s = None
 
-    def transition_setpoint(self, t_s: float, state: StateEstimate) -> FlyingSetpoint | None:
+    def transition_setpoint(
+        self, t_s: float, state: StateEstimate, clearance_down_m: float | None = None
+    ) -> FlyingSetpoint | None:
         """The flying set-point of a take-off or a landing; None in ROLLING and FLYING.
 
         Take-off: hold x, y and the heading where it began, z ramps up from the starting z at
         ``takeoff_climb_rate_m_s`` with that rate as feed-forward. Landing: hold x, y and the
-        heading, z velocity ``−landing_descent_rate_m_s`` (no z position). Without a valid
-        estimate the position terms are dropped (velocity hold, still climbing or sinking).
+        heading, z velocity down at :func:`rollocli.power.landing.landing_descent_rate_m_s` of
+        the wheels' height (``clearance_down_m`` − wheel radius): fast high up, the profile's
+        ``landing_descent_rate_m_s`` at the touch-down, and that rate when the clearance is
+        unknown (no z position). Without a valid estimate the position terms are dropped
+        (velocity hold, still climbing or sinking).
         """
         if self._mode not in (Mode.TAKING_OFF, Mode.LANDING):
             return None
@@ -190,7 +196,10 @@ class ModeManager:
                 p = self._p_enter_m.copy()
                 p[2] += rate * max(t_s - t0, 0.0)
         else:
-            v[2] = -self._cfg.landing_descent_rate_m_s
+            height = None
+            if clearance_down_m is not None:
+                height = clearance_down_m - self._profile.wheels.radius_m
+            v[2] = -landing_descent_rate_m_s(self._profile, height)
             if state.valid and self._p_enter_m is not None:
                 p[:2] = self._p_enter_m[:2]
         return FlyingSetpoint(p, v, np.zeros(3), yaw, None)

@@ -42,6 +42,7 @@ from rollocli.power.turns import best_spot_turn
 from rollocli.vehicle.types import Mode
 
 __all__ = [
+    "HOP_ACCEL_M_S2",
     "LOCAL_MAP_HALF_WINDOW_M",
     "PAPER_SPEED_M_S",
     "RollingSpeedPlan",
@@ -167,9 +168,11 @@ def cruise_speed_m_s(
     return float(grid[int(np.argmin(per_m))])
 
 
-#: A hop's speed must fit accelerating and braking at this rate into the hop (m/s²): the flying
-#: cascade's velocity loop (kp 1.8) reaches a 1 m/s step in about a second.
-HOP_ACCEL_M_S2 = 1.0
+#: A hop's speed must fit accelerating and braking at this rate into the hop (m/s²): 0.15 g, a
+#: 9° tilt; the follower ramps the flight's speed at this rate with it as the flying cascade's
+#: feed-forward (``autonomy.pipeline.Autonomy._flying_speed``), so the velocity loop (kp 1.8,
+#: about a second to a 1 m/s step without it) does not lag.
+HOP_ACCEL_M_S2 = 1.5
 #: The hop length the speed is chosen for: an obstacle's depth plus the take-off and landing
 #: spots' clearance each side (the test course's hops fly ≈ 1.3 m).
 HOP_LENGTH_M = 1.3
@@ -342,6 +345,7 @@ def rolling_speed_plan(
     thrust_mode: str | None = None,
     chord: int = 3,
     least_turn_deg: float = 20.0,
+    end_speed_m_s: float = 0.0,
 ) -> RollingSpeedPlan:
     """Choose the rolling speed of each stretch between corners and add up time and energy.
 
@@ -356,6 +360,9 @@ def rolling_speed_plan(
         chord: vertices every this many nodes (0.6 m on the 0.2 m lattice: its zig-zags are not
             corners).
         least_turn_deg: heading changes below this are not corners.
+        end_speed_m_s: the speed the stretch ends at (0: it stops at its end). A stretch that
+            ends in a take-off does not stop: the take-off is asked for while rolling up to
+            its spot, and the take-off itself brakes the roll.
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -415,7 +422,7 @@ def rolling_speed_plan(
     time_s = energy_j = spot_j = 0.0
     for k, (length, v) in enumerate(zip(lengths, speeds, strict=True)):
         v_in = 0.0 if k == 0 else min(v, corner_cap[k - 1])
-        v_out = 0.0 if k == len(lengths) - 1 else min(v, corner_cap[k])
+        v_out = min(v, end_speed_m_s) if k == len(lengths) - 1 else min(v, corner_cap[k])
         # The corners' zones (the arc and its lead) are rolled at the corner's speed.
         z_in = 0.0 if k == 0 else float(zone[k - 1, 1])
         z_out = 0.0 if k == len(lengths) - 1 else float(zone[k, 0])
