@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from rollocli.autonomy.recovery import Recovery
 from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
@@ -220,11 +221,16 @@ def rolling_speed_m_s(mission: Mission, profile: Profile) -> float:
 
 
 def _planner_options(mission: Mission, profile: Profile) -> GlobalPlannerOptions:
-    return GlobalPlannerOptions(
-        mobility=Mobility(mission.mobility.value),
-        flying_speed_m_s=flying_speed_m_s(mission),
-        rolling_speed_m_s=rolling_speed_m_s(mission, profile),
-    )
+    # Once per mission and profile (both frozen): the cruise speed's search costs ~1 ms, and
+    # every replan asks for these options.
+    cache: dict[Profile, GlobalPlannerOptions] = mission.__dict__.setdefault("_options", {})
+    if profile not in cache:
+        cache[profile] = GlobalPlannerOptions(
+            mobility=Mobility(mission.mobility.value),
+            flying_speed_m_s=flying_speed_m_s(mission),
+            rolling_speed_m_s=rolling_speed_m_s(mission, profile),
+        )
+    return cache[profile]
 
 
 def _mission_view(mission: Mission, profile: Profile, boxes_known: bool) -> MapView:
@@ -568,6 +574,7 @@ class Autonomy:
         self._fly_speed_m_s: float | None = None
         self._cruise_m_s = flight_cruise_m_s(mission, profile)
         self._transition_ahead = False
+        self.recovery = Recovery(self)  # backs a stuck vehicle out (autonomy/recovery.py)
 
     # --- scheduling -------------------------------------------------------------------------
 
@@ -576,7 +583,7 @@ class Autonomy:
         o = self.options
         scheduler.add("autonomy.map", o.map_rate_hz, self.map_step)
         scheduler.add("autonomy.global", o.global_rate_hz, self.global_step)
-        scheduler.add("autonomy.local", o.local_rate_hz, self.local_step)
+        scheduler.add("autonomy.local", o.local_rate_hz, self.recovery.wrap(self.local_step))
         if self.recorder is not None:
             scheduler.add("autonomy.record_map", o.map_record_rate_hz, self.record_map)
 
