@@ -4,12 +4,13 @@ ArduCopter's mixer (``AP_MotorsMatrix::output_armed_stabilizing``) lifts the col
 the throttle asked (``CTUN.ThO``) to ``-rpy_low`` so that the lowest motor can give the roll,
 pitch and yaw asked (``RATE.ROut/POut/YOut``), up to ``throttle_avg_max`` (``MOTB.ThrAvMx``); the
 result is ``MOTB.ThrOut``. This script takes every ``RATE`` sample of a log while the vehicle is
-armed, on its wheels (downward range finder within 0.3 m of its level while disarmed) and below
-0.4 × hover thrust, re-mixes it with rollo's port of that mixer
-(:class:`rollocli.plant.autopilot.ArduCopterMixer`) as logged and with one input removed at a
-time, and prints the mean collective of each: the axis whose removal brings the collective back
-to ``ThO`` is the one that raised it. It also prints how long the vehicle sat armed before
-ArduCopter output any thrust and after the last, which ``rollo analyse`` counts as rolling.
+armed, on its wheels (downward range finder within 0.3 m of its level while disarmed) and between
+0.01 and 0.4 × hover thrust (zero is the armed wait before the motors run, reported apart),
+re-mixes it with rollo's port of that mixer (:class:`rollocli.plant.autopilot.ArduCopterMixer`)
+as logged and with one input removed at a time, and prints the mean collective of each: the
+axis whose removal brings the collective back to ``ThO`` is the one that raised it. It also
+prints how long the vehicle sat armed before ArduCopter output any thrust and after the last,
+which ``rollo analyse`` counts as rolling.
 
 Run: ``python bench/ardupilot_mixer_log.py LOG.BIN [LOG.BIN …]`` (e.g. the ``logs/*.BIN`` that
 ``bench/firmware_in_loop.py --only ardupilot`` keeps). Pure log reading: CPU seconds.
@@ -134,7 +135,7 @@ def main() -> int:
         ground = [
             s
             for s in samples
-            if s.height_m < GROUND_HEIGHT_M and s.tho < SUPPORT_SHARE * mixer.hover_throttle
+            if s.height_m < GROUND_HEIGHT_M and 0.01 < s.tho < SUPPORT_SHARE * mixer.hover_throttle
         ]
         print(f"{path}: {len(ground)} RATE samples on the wheels (MOT_THST_HOVER {hover:.3f})")
         if not ground:
