@@ -1,0 +1,204 @@
+"""Missions nobody here wrote (bench/unseen_missions.py): what must hold on any of them.
+
+The generator writes missions as a stranger would; its oracle decides from the geometry alone
+(its own raster search, not rollo's planner) where the decision is clear-cut: ``roll`` (a ground
+route, not much longer: no take-off), ``fly`` (no ground route even for a vehicle smaller than
+rollo's, a flight route for a larger one: at least one take-off) or ``refuse`` (no route even for
+the smaller vehicle: one ``error:`` line, exit 2). Only those are asserted here; the bench runs
+the sims over seeds and prints the rest.
+"""
+
+from __future__ import annotations
+
+import functools
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from bench.unseen_missions import Generated, generate
+from rollocli.autonomy.pipeline import estimate_mission
+from rollocli.config import load_mission, load_profile
+from rollocli.errors import ConfigError
+from rollocli.planning import NoPathError
+
+PROFILE = load_profile()
+ROOT = Path(__file__).resolve().parents[2]
+
+# The oracle's verdicts on generator seeds 0-39 (asserted first: a change to the generator that
+# changes them must update these lists, not silently test other missions).
+ROLL = [1, 2, 3, 4, 5, 8, 9, 10, 11, 13, 17, 20, 23, 27, 33, 34]
+FLY = [0, 12, 15, 18, 19, 28, 29, 32, 35]
+FLY_ONLY = [6, 7, 37, 38]
+REFUSE = [16, 31]
+
+# Today's main fails these for a real reason (see /work/notes/h5-unseen.md).
+KNOWN_BUGS = {
+    7: (
+        "fly-only goal on a 0.8 m platform: planning/global_planner.py _goal_layers picks the one "
+        "flight layer nearest the goal's height, which the platform's top blocks (0.6/0.8/1.0 m "
+        "tops fail, 0.5/0.7 plan): NoPathError after the checks accepted it"
+    ),
+}
+
+
+@functools.cache
+def _generated(seed: int) -> Generated:
+    return generate(seed)
+
+
+def _cases(seeds: list[int]) -> list[object]:
+    return [
+        pytest.param(
+            s, marks=pytest.mark.xfail(strict=True, raises=NoPathError, reason=KNOWN_BUGS[s])
+        )
+        if s in KNOWN_BUGS
+        else s
+        for s in seeds
+    ]
+
+
+def _load(seed: int, tmp_path: Path) -> tuple[Generated, object]:
+    gen = _generated(seed)
+    mission = load_mission(gen.write(tmp_path))  # a valid file is accepted
+    return gen, mission
+
+
+@pytest.mark.parametrize("seed", ROLL + FLY + FLY_ONLY + REFUSE)
+def test_the_generator_is_stable_and_its_files_load(seed: int, tmp_path: Path) -> None:
+    gen, _ = _load(seed, tmp_path)
+    expected = "roll" if seed in ROLL else "refuse" if seed in REFUSE else "fly"  # FLY and FLY_ONLY
+    assert gen.verdict.decision == expected, gen.verdict.why
+    assert (gen.doc["mobility"] == "fly-only") == (seed in FLY_ONLY)
+
+
+@pytest.mark.parametrize("seed", _cases(ROLL + FLY + FLY_ONLY))
+def test_a_mission_with_a_route_is_accepted_and_planned_as_the_geometry_says(
+    seed: int, tmp_path: Path
+) -> None:
+    gen = _generated(seed)
+    mission = load_mission(gen.write(tmp_path))
+    mission.check_against(PROFILE)  # raises ConfigError on a refusal
+    estimate = estimate_mission(mission, PROFILE)  # raises NoPathError
+    takeoffs = sum(leg.takeoffs for leg in estimate.legs)
+    modes = {n[3].value for leg in estimate.legs for n in leg.nodes}
+    if seed in ROLL:
+        assert takeoffs == 0, gen.verdict.why
+        assert modes == {"rolling"}
+    elif seed in FLY:
+        assert takeoffs >= 1, gen.verdict.why
+    else:  # fly-only: the plan starts in the air and never rolls
+        assert modes == {"flying"}
+
+
+@pytest.mark.parametrize("seed", REFUSE)
+def test_a_mission_without_a_route_is_refused_by_the_checks(seed: int, tmp_path: Path) -> None:
+    gen = _generated(seed)
+    mission = load_mission(gen.write(tmp_path))
+    with pytest.raises(ConfigError, match="not reachable"):
+        mission.check_against(PROFILE)
+
+
+def test_rollo_plan_refuses_a_mission_without_a_route_in_one_line(tmp_path: Path) -> None:
+    path = _generated(REFUSE[0]).write(tmp_path)
+    p = subprocess.run(
+        [sys.executable, "-m", "rollocli", "plan", str(path), "--out", str(tmp_path / "p.png")],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+        timeout=120,
+    )
+    lines = [s for s in p.stderr.splitlines() if s.strip() and not s.startswith("warning:")]
+    assert p.returncode == 2, p.stderr
+    assert len(lines) == 1, p.stderr
+    assert lines[0].startswith("error: ")
+    assert "not reachable" in lines[0]
+    assert "Traceback" not in p.stderr
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=NoPathError,
+    reason=(
+        "the mission checks accept a corridor as wide as the vehicle's 0.65 m across plus the "
+        "buffers (config/mission.py Envelope.half_width_m), the planner needs its 0.78 m "
+        "turning circle plus a voxel (planning/global_planner.py plan: 'the start ... is too "
+        "close to an obstacle', exit 1; rollo sim: no_path after 10 s)"
+    ),
+)
+def test_a_corridor_the_checks_accept_is_one_the_planner_can_roll(tmp_path: Path) -> None:
+    # A stranger's 0.9 m corridor, roll-only: the README promises exit 2 for a corridor
+    # narrower than the vehicle and its buffer. Either the checks refuse it, or it is planned.
+    path = tmp_path / "narrow.yaml"
+    path.write_text(
+        "schema: rollo.mission/1\nname: narrow\nmobility: roll-only\nsafety_buffer_m: 0.1\n"
+        "world:\n  x_m: [-0.3, 8.3]\n  y_m: [-0.3, 1.2]\n  height_m: 2.0\n"
+        "  walls:\n"
+        "    - {from_m: [-0.05, -0.05], to_m: [8.05, -0.05], height_m: 1.5}\n"
+        "    - {from_m: [-0.05, 0.95], to_m: [8.05, 0.95], height_m: 1.5}\n"
+        "start: {x_m: 1.0, y_m: 0.45}\ngoals: [{x_m: 7.0, y_m: 0.45}]\n",
+        encoding="utf-8",
+    )
+    mission = load_mission(path)
+    try:
+        mission.check_against(PROFILE)
+    except ConfigError:
+        return  # refused at load: the promise kept
+    estimate = estimate_mission(mission, PROFILE)
+    assert sum(leg.takeoffs for leg in estimate.legs) == 0
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "a hop over a 1.5 m wall stalls: it takes off 0.8 m before the wall and hovers at "
+        "~0.5 m (the global plan climbs vertically there, the flying primitives climb at most "
+        "30°: planning/primitives.py elevations_deg, planning/global_planner.py climb edges)"
+    ),
+)
+def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    path = tmp_path / "wall.yaml"
+    path.write_text(
+        "schema: rollo.mission/1\nname: hop_a_wall\ntime_limit_s: 45.0\n"
+        "world:\n  x_m: [-0.3, 8.3]\n  y_m: [-0.3, 1.9]\n  height_m: 2.5\n"
+        "  walls:\n"
+        "    - {from_m: [-0.05, -0.05], to_m: [8.05, -0.05], height_m: 1.5}\n"
+        "    - {from_m: [-0.05, 1.65], to_m: [8.05, 1.65], height_m: 1.5}\n"
+        "    - {from_m: [4.0, -0.05], to_m: [4.0, 1.65], height_m: 1.5}\n"
+        "start: {x_m: 1.5, y_m: 0.8}\ngoals: [{x_m: 6.5, y_m: 0.8}]\n",
+        encoding="utf-8",
+    )
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=0)
+    assert result.outcome.value == "goal_reached"
+    assert result.collisions == 0
+    assert result.takeoffs >= 1
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "the plan ignores the start heading: open_floor facing away from the goal is planned "
+        "at the same 973 J with 0 rad of turns; the run spends 1895 J (+95 %) turning round "
+        "(autonomy/pipeline.py estimate_mission / planning/speed.py rolling_speed_plan start "
+        "from the first segment's heading, not mission.start_yaw_rad)"
+    ),
+)
+def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path: Path) -> None:
+    text = (ROOT / "missions" / "open_floor.yaml").read_text(encoding="utf-8")
+    assert "yaw_deg: 0.0}" in text
+    plans = {}
+    for yaw in (0, 180):
+        path = tmp_path / f"facing_{yaw}.yaml"
+        path.write_text(text.replace("yaw_deg: 0.0}", f"yaw_deg: {yaw}.0}}"), encoding="utf-8")
+        plans[yaw] = estimate_mission(load_mission(path), PROFILE)
+    assert plans[180].turn_rad > plans[0].turn_rad + 3.0
+    assert plans[180].energy_j > plans[0].energy_j
