@@ -1,9 +1,9 @@
 """rollo's ArduCopter rolling parameters exist in the user's real ArduCopter and are taken.
 
 Runs only where ``ROLLO_ARDUPILOT_SITL`` names an ``arducopter`` SITL build (as
-``tests/hil/test_firmware_sitl.py``); elsewhere it skips with that reason. A firmware too old for
-one of :func:`~rollocli.plant.autopilot.ardupilot_params` (``ATC_RAT_YAW_PDMX`` came with
-ArduPilot 4.5) answers nothing for it, and ``rollo fly --param`` would not set it.
+``tests/hil/test_firmware_sitl.py``); elsewhere it skips with that reason. A firmware without one
+of :func:`~rollocli.plant.autopilot.ardupilot_params` (``ATC_RAT_YAW_PDMX`` is the newest of
+them) answers nothing for it, and ``rollo fly --param`` could not set it.
 """
 
 from __future__ import annotations
