@@ -158,6 +158,10 @@ def astar(
     layers = lattice.layers
     w: list[float] = lattice.weight.reshape(-1).tolist()
     hplane: list[float] = lattice.heuristic_plane(goal_xy_m).reshape(-1).tolist()
+    # Flight nodes bound to the ground goals pay at least the cheapest landing on top.
+    landing = lattice.flight_heuristic_j(layer == 0 for layer in (g // plane for g in goals))
+    hflight = [h + landing for h in hplane] if landing else hplane
+    h_of = [hplane] + [hflight] * (layers - 1)
     up_layer: list[int] = lattice.takeoff_layer.reshape(-1).tolist()
     up_j: list[float] = lattice.takeoff_j.reshape(-1).tolist()
     down_j: list[float] = lattice.landing_j.reshape(-1).tolist()
@@ -197,14 +201,14 @@ def astar(
     g = [INF] * n_nodes
     parent = [-1] * n_nodes
     g[start] = 0.0
-    heap: list[tuple[float, int]] = [(hplane[start % plane], start)]
+    heap: list[tuple[float, int]] = [(h_of[start // plane][start % plane], start)]
     push = heapq.heappush
     pop = heapq.heappop
     expanded = 0
     found = -1
     # The heuristic aims at goal_xy, not at the goal nodes: a path costing at most max_cost
     # has f ≤ max_cost + h(its goal node) all along it.
-    f_bound = max_cost + max(hplane[g % plane] for g in goals) if goals else max_cost
+    f_bound = max_cost + max(h_of[g // plane][g % plane] for g in goals) if goals else max_cost
     # A node is closed by setting its weight to inf: the weight of a closed node is never read
     # again (nothing relaxes it), so one test skips both unusable and closed neighbours.
     last = layers - 1
@@ -222,6 +226,7 @@ def astar(
             break
         gu = g[u]
         layer, cell = divmod(u, plane)
+        hl = h_of[layer]
         two_wu = 2.0 + wu  # (2 + w_u) + w_v, in this order, as each edge's cost has it
         for du, k in moves[layer]:
             v = u + du
@@ -232,7 +237,7 @@ def astar(
             if ng < g[v]:
                 g[v] = ng
                 parent[v] = u
-                push(heap, (ng + hplane[cell + du], v))
+                push(heap, (ng + hl[cell + du], v))
         # Vertical edges: take-off, landing, climb, descent.
         top = up_layer[cell]
         if layer == 0:
@@ -243,15 +248,15 @@ def astar(
                     if ng < g[v]:
                         g[v] = ng
                         parent[v] = u
-                        push(heap, (ng + hplane[cell], v))
+                        push(heap, (ng + hflight[cell], v))
             continue
-        h = hplane[cell]
+        h = hl[cell]
         if layer == top and w[cell] != INF:
             ng = gu + down_j[cell]
             if ng < g[cell]:
                 g[cell] = ng
                 parent[cell] = u
-                push(heap, (ng + h, cell))
+                push(heap, (ng + hplane[cell], cell))
         if layer < last:
             v = u + plane
             wv = w[v]

@@ -34,6 +34,7 @@ is a consistent heuristic.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -289,6 +290,20 @@ class Lattice:
         dx = self.x_m[:, None] - goal_xy_m[0]
         dy = self.y_m[None, :] - goal_xy_m[1]
         return np.asarray(self.c_min * np.hypot(dx, dy), dtype=float)
+
+    def flight_heuristic_j(self, goals_on_ground: Iterable[bool]) -> float:
+        """What a flight node's heuristic adds to :meth:`heuristic_plane`'s, J.
+
+        When every goal is a ground node, a path from a flight node must land somewhere
+        first: at least the cheapest landing of the lattice. The sum stays consistent: a flight
+        edge costs at least c_min × its length, a landing at least that cheapest landing, and a
+        take-off or climb raises the heuristic by no more than it costs (nothing, or the landing
+        it then owes). 0 when a goal is in the air, or nothing can land.
+        """
+        if not all(goals_on_ground) or self.layers == 1:
+            return 0.0
+        finite = self.landing_j[np.isfinite(self.landing_j)]
+        return float(finite.min()) if finite.size else 0.0
 
     # ------------------------------------------------------------------ the graph as arrays
     def edge_list(self) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:

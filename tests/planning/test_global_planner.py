@@ -90,6 +90,8 @@ def test_astar_cost_equals_dijkstra_and_heuristic_is_admissible(
     to_goal = dijkstra(graph.T.tocsr(), indices=goal)
     h = lattice.heuristic_plane((gx, gy)).reshape(-1)
     h_nodes = np.tile(h, lattice.layers)
+    # A ground goal: flight nodes carry the cheapest landing on top (the search's heuristic).
+    h_nodes[lattice.plane :] += lattice.flight_heuristic_j([goal < lattice.plane])
     reach = np.isfinite(to_goal)
     assert np.all(h_nodes[reach] <= to_goal[reach] * (1 + 1e-9) + 1e-9)
     # Consistent: h(u) ≤ c(u, v) + h(v) on every edge.
@@ -111,6 +113,33 @@ def _corridor(obstacle_h: float | None, roof_z: float | None = None) -> list[Box
     if roof_z is not None:
         boxes.append(Box((3.0, 1.5, roof_z + 0.05), (1.0, 1.2, 0.1), name="tunnel"))
     return boxes
+
+
+def test_flight_heuristic_adds_the_cheapest_landing_and_keeps_the_optimum(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A ground goal: flight nodes' heuristic carries the cheapest landing; the path's cost is
+    Dijkstra's, and the search expands fewer nodes than with the plain distance heuristic."""
+    view = _view(_corridor(0.4), ROOM)
+    lattice = Lattice.build(view, ENVELOPE, ENERGY)
+    landing = lattice.flight_heuristic_j([True])
+    finite = lattice.landing_j[np.isfinite(lattice.landing_j)]
+    assert landing == float(finite.min()) > 0.0
+    assert lattice.flight_heuristic_j([True, False]) == 0.0  # a goal in the air: no landing owed
+    a0 = int(np.argmin(np.abs(lattice.x_m - 0.5)))
+    a1 = int(np.argmin(np.abs(lattice.x_m - 5.5)))
+    b = int(np.argmin(np.abs(lattice.y_m - 1.5)))
+    start, goal = lattice.node_id(0, a0, b), lattice.node_id(0, a1, b)
+    gx, gy, _ = lattice.position_m(goal)
+    path, cost, expanded = astar(lattice, start, {goal}, (gx, gy))
+    src, dst, c = lattice.edge_list()
+    graph = csr_matrix((c, (src, dst)), shape=(lattice.size, lattice.size))
+    assert_allclose(cost, dijkstra(graph, indices=start)[goal], rtol=1e-9)
+    assert any(u >= lattice.plane for u in path)  # it hops the obstacle
+    monkeypatch.setattr(Lattice, "flight_heuristic_j", lambda self, goals: 0.0)
+    _, plain_cost, plain_expanded = astar(lattice, start, {goal}, (gx, gy))
+    assert plain_cost == cost
+    assert expanded < plain_expanded
 
 
 def _plan(boxes: list[Box], mobility: Mobility, profile: Profile = PROFILE) -> HybridPath:
