@@ -363,9 +363,12 @@ class Mission:
                 f"x {x0:g}..{x1:g} m, y {y0:g}..{y1:g} m",
             )
         z = self._support_m(x, y)
-        for solid in self._solids():
-            if solid.base_m <= z + _EPS < solid.top_m and _distance_xy(solid.box, x, y) <= 0.0:
-                raise ConfigError(self.source, where, f"inside {solid.box.name}")
+        table = self._solid_table()
+        spans = (table.base_m <= z + _EPS) & (z + _EPS < table.top_m)
+        inside = np.flatnonzero(spans & (table.distance_xy(x, y) <= 0.0))
+        if inside.shape[0]:
+            name = self._solids()[int(inside[0])].box.name
+            raise ConfigError(self.source, where, f"inside {name}")
 
     def _check_support(self, where: str, point: Waypoint) -> None:
         assert point.z_m is not None
@@ -440,6 +443,14 @@ class Mission:
             )
             out.append(_Solid("world.ceiling_m", ceiling, c, c + CEILING_THICKNESS_M, True, False))
         return out
+
+    def _solid_table(self) -> _SolidTable:
+        """:meth:`_solids` as arrays, kept (the per-waypoint checks read every solid)."""
+        cached: _SolidTable | None = self.__dict__.get("_solid_table_all")
+        if cached is None:
+            cached = _SolidTable.of(self._solids())
+            object.__setattr__(self, "_solid_table_all", cached)
+        return cached
 
     def boxes(self) -> list[Box]:
         """Return every solid box of this run's world, the ceiling included as a thin slab.
@@ -598,18 +609,22 @@ class Mission:
             )
         z = self._support_m(x, y)
         top = z + envelope.height_m + self.safety_buffer_m
-        for solid in self._solids():
-            if not (solid.top_m > z + _EPS and solid.base_m < top):
-                continue
-            d = _distance_xy(solid.box, x, y)
+        # Every solid at once (a 64-tile course has 700), the first one in file order that is
+        # too close reported, as a loop over them would.
+        table = self._solid_table()
+        distance = table.distance_xy(x, y)
+        overlaps = (table.top_m > z + _EPS) & (table.base_m < top)
+        close = np.flatnonzero(overlaps & (distance < need))
+        if close.shape[0]:
+            first = int(close[0])
+            name, d = self._solids()[first].box.name, float(distance[first])
             if d <= 0.0:
-                raise ConfigError(self.source, where, f"inside {solid.box.name}")
-            if d < need:
-                raise ConfigError(
-                    self.source,
-                    where,
-                    f"too close to {solid.box.name}: {d:.2f} m from its face, {phrase}",
-                )
+                raise ConfigError(self.source, where, f"inside {name}")
+            raise ConfigError(
+                self.source,
+                where,
+                f"too close to {name}: {d:.2f} m from its face, {phrase}",
+            )
 
 
 def _vehicle_phrase(envelope: Envelope, buffer_m: float) -> str:
@@ -680,7 +695,7 @@ class _Reachability:
         self.free = free
         self.rolling = free & support
         self.flying = free & ~low_roof[np.newaxis]
-        self._labels: dict[str, tuple[npt.NDArray[np.int32], int]] = {}
+        self._labels: dict[str, tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]] = {}
         self.start_xy = (mission.start.x_m, mission.start.y_m)
         self.start_layer = self._layer(mission.start_p_world_m[2])
 
@@ -693,30 +708,31 @@ class _Reachability:
         j = int(np.clip((y - self.origin_m[1]) // _CELL_XY_M, 0, ny - 1))
         return i, j
 
-    def _labelled(self, kind: str) -> tuple[npt.NDArray[np.int32], int]:
-        if kind not in self._labels:
-            # Imported here: loading a mission (and so every CLI start) need not pay for scipy.
-            from scipy import ndimage  # noqa: PLC0415
+    def _labelled(self, kind: str) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]:
+        """Component labels of a run of identical layers each, and each layer's run.
 
+        Consecutive identical layers (a wall's section from the floor to its top, the empty
+        layers above everything) are labelled once: a free cell of a layer and the same cell
+        of an identical layer next to it are face neighbours, so merging the two joins nothing
+        and separates nothing. Which cells share a component is that of the whole raster
+        (only the ids' numbering differs), for a fraction of its cost.
+        """
+        if kind not in self._labels:
             mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
-            # Only the layers up to the highest one with a free cell can hold a component (the
-            # rolling cells of a world without platforms are all on layer 0): label those, with
-            # the numbering a label of the whole raster gives (layers are its slowest axis).
-            used = np.flatnonzero(mask.any(axis=(1, 2)))
-            labels = np.zeros(mask.shape, dtype=np.int32)
-            count = 0
-            if used.shape[0]:
-                top = int(used[-1]) + 1
-                count = int(ndimage.label(mask[:top], output=labels[:top]))
-            self._labels[kind] = (labels, count)
+            self._labels[kind] = _label_runs(mask)
         return self._labels[kind]
 
     def _ids(self, kind: str, x: float, y: float, layers: slice) -> set[int]:
         """Component ids of the free cells of ``kind`` at and next to (x, y) in ``layers``."""
-        labels, _ = self._labelled(kind)
+        labels, run_of_layer = self._labelled(kind)
+        runs = run_of_layer[layers]
+        if runs.shape[0] == 0:
+            return set()
         i, j = self._cell(x, y)
         # The neighbours absorb the cell-centre offset of a point that just clears a face.
-        near = labels[layers, max(0, i - 1) : i + 2, max(0, j - 1) : j + 2]
+        near = labels[
+            int(runs[0]) : int(runs[-1]) + 1, max(0, i - 1) : i + 2, max(0, j - 1) : j + 2
+        ]
         return {int(v) for v in np.unique(near) if v != 0}
 
     def _connected(self, kind: str, point: Waypoint, *, column: bool) -> bool:
@@ -747,6 +763,28 @@ class _Reachability:
             raise ConfigError(mission.source, where, f"not reachable rolling or flying {phrase}")
 
 
+def _label_runs(mask: Mask) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]:
+    """Face-connected components of a (layers, nx, ny) raster, identical layers merged.
+
+    Returns the labels (0 outside) of the raster with each run of identical consecutive
+    layers kept once, and the run of each layer: cells of the whole raster share a component
+    exactly when their runs' cells do (see :meth:`_Reachability._labelled`).
+    """
+    # Imported here: loading a mission (and so every CLI start) need not pay for scipy.
+    from scipy import ndimage  # noqa: PLC0415
+
+    layers = mask.shape[0]
+    fresh = np.ones(layers, dtype=bool)
+    for k in range(1, layers):
+        fresh[k] = not np.array_equal(mask[k], mask[k - 1])
+    run_of_layer = np.cumsum(fresh, dtype=np.intp) - 1
+    runs = mask[np.flatnonzero(fresh)]
+    labels = np.zeros(runs.shape, dtype=np.int32)
+    if runs.any():
+        ndimage.label(runs, output=labels)
+    return labels, run_of_layer
+
+
 def _window(
     box: Box, margin_m: float, x0: float, y0: float, nx: int, ny: int
 ) -> tuple[slice, slice] | None:
@@ -768,6 +806,49 @@ def _local_xy(box: Box, x: Any, y: Any) -> tuple[Any, Any]:
     c, s = math.cos(box.yaw_rad), math.sin(box.yaw_rad)
     dx, dy = x - box.center_m[0], y - box.center_m[1]
     return c * dx + s * dy, -s * dx + c * dy
+
+
+@dataclass(frozen=True)
+class _SolidTable:
+    """Solids' footprints and heights as arrays, in :meth:`Mission._solids` order."""
+
+    cx: Floats
+    cy: Floats
+    cos: Floats
+    sin: Floats
+    half_x: Floats
+    half_y: Floats
+    base_m: Floats
+    top_m: Floats
+
+    @classmethod
+    def of(cls, solids: list[_Solid]) -> _SolidTable:
+        """The table of ``solids`` (cos and sin by :mod:`math`, as :func:`_local_xy` takes them)."""
+
+        def column(values: list[float]) -> Floats:
+            return np.array(values, dtype=np.float64)
+
+        boxes = [s.box for s in solids]
+        return cls(
+            cx=column([b.center_m[0] for b in boxes]),
+            cy=column([b.center_m[1] for b in boxes]),
+            cos=column([math.cos(b.yaw_rad) for b in boxes]),
+            sin=column([math.sin(b.yaw_rad) for b in boxes]),
+            half_x=column([b.size_m[0] / 2.0 for b in boxes]),
+            half_y=column([b.size_m[1] / 2.0 for b in boxes]),
+            base_m=column([s.base_m for s in solids]),
+            top_m=column([s.top_m for s in solids]),
+        )
+
+    def distance_xy(self, x: float, y: float) -> Floats:
+        """:func:`_distance_xy` from (x, y) to every solid, with the same arithmetic."""
+        dx, dy = x - self.cx, y - self.cy
+        u = self.cos * dx + self.sin * dy
+        v = -self.sin * dx + self.cos * dy
+        du = np.maximum(np.abs(u) - self.half_x, 0.0)
+        dv = np.maximum(np.abs(v) - self.half_y, 0.0)
+        result: Floats = np.hypot(du, dv)
+        return result
 
 
 def _distance_xy(box: Box, x: float, y: float) -> float:

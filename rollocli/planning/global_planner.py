@@ -156,15 +156,12 @@ def astar(
     plane = lattice.plane
     nb2 = lattice.nb + 2
     layers = lattice.layers
-    w: list[float] = lattice.weight.reshape(-1).tolist()
+    w, up_layer, up_j, down_j = lattice.search_lists()
     hplane: list[float] = lattice.heuristic_plane(goal_xy_m).reshape(-1).tolist()
     # Flight nodes bound to the ground goals pay at least the cheapest landing on top.
     landing = lattice.flight_heuristic_j(layer == 0 for layer in (g // plane for g in goals))
     hflight = [h + landing for h in hplane] if landing else hplane
     h_of = [hplane] + [hflight] * (layers - 1)
-    up_layer: list[int] = lattice.takeoff_layer.reshape(-1).tolist()
-    up_j: list[float] = lattice.takeoff_j.reshape(-1).tolist()
-    down_j: list[float] = lattice.landing_j.reshape(-1).tolist()
     s = lattice.spacing_m
     diag = s * math.sqrt(2.0)
     # Per layer: (id offset, half the edge's length × J/m), so cost = k × (2 + w_u + w_v).

@@ -36,6 +36,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -115,6 +116,9 @@ class Lattice:
     c_min: float
     energy: EnergyModel
     feasible: NDArray[np.bool_] = field(repr=False)
+    #: The search's Python lists of this lattice's arrays, shared by its copies (see
+    #: :meth:`search_lists`).
+    _lists: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def plane(self) -> int:
@@ -267,6 +271,36 @@ class Lattice:
         layer, a, b = self.unravel(node)
         if not math.isfinite(self.weight[layer, a, b]):
             self.weight[layer, a, b] = 0.0
+
+    def search_lists(self) -> tuple[list[float], list[int], list[float], list[float]]:
+        """The node weights, take-off layers, take-off and landing energies as flat lists.
+
+        A* reads them element by element, which Python lists do several times faster than
+        arrays. The copies a view's plans make share the lists of the vertical edges (never
+        changed) and the weights as first converted: a copy's weights are that list, copied,
+        with the few entries it changed (the start enabled) written over; a copy that changed
+        many (the all-rolling comparison) is converted afresh.
+        """
+        lists = self._lists
+        if "takeoff_layer" not in lists:
+            lists["takeoff_layer"] = self.takeoff_layer.reshape(-1).tolist()
+            lists["takeoff_j"] = self.takeoff_j.reshape(-1).tolist()
+            lists["landing_j"] = self.landing_j.reshape(-1).tolist()
+        flat = self.weight.reshape(-1)
+        base: tuple[NDArray[np.float64], list[float]] | None = lists.get("weight")
+        if base is None or base[0].shape != flat.shape:
+            weights: list[float] = flat.tolist()
+            lists["weight"] = (flat.copy(), weights)
+            weights = weights.copy()
+        else:
+            changed = np.flatnonzero(flat != base[0])
+            if changed.shape[0] > flat.shape[0] // 16:
+                weights = flat.tolist()
+            else:
+                weights = base[1].copy()
+                for i, v in zip(changed.tolist(), flat[changed].tolist(), strict=True):
+                    weights[i] = v
+        return weights, lists["takeoff_layer"], lists["takeoff_j"], lists["landing_j"]
 
     # ------------------------------------------------------------------ ids and positions
     def node_id(self, layer: int, a: int, b: int) -> int:

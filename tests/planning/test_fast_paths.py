@@ -6,13 +6,16 @@ runs' figures are compared bit for bit before and after a speed change.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
 from rollocli.config import load_profile
-from rollocli.mapping import LocalMap, OccupancyMap
-from rollocli.planning import LocalPlanner, ObstaclePoints
+from rollocli.geometry import Box
+from rollocli.mapping import LocalMap, MapView, OccupancyMap
+from rollocli.planning import EnergyModel, Lattice, LocalPlanner, ObstaclePoints, VehicleEnvelope
 from rollocli.planning import primitives as prim
 from rollocli.vehicle import Mode
 
@@ -109,3 +112,26 @@ def test_grouping_of_end_voxels_matches_unique(seed: int) -> None:
     for a, b in zip(got, expected, strict=True):
         assert np.array_equal(a, b)
     assert not m._ids.any()  # the scratch is left clean for the next scan
+
+
+def test_search_lists_of_lattice_copies_equal_fresh_conversions() -> None:
+    """Copies of one lattice share its converted lists; each copy's weights are its own."""
+    profile = load_profile()
+    envelope = VehicleEnvelope.from_profile(profile)
+    m = OccupancyMap.from_boxes(
+        [Box((2.0, 1.5, 0.2), (0.2, 1.2, 0.4))], ((0.0, 0.0, 0.0), (4.0, 3.0, 1.6)), 0.1
+    )
+    view = MapView.build(m, envelope.rolling_radius_m, envelope.rolling_height_m)
+    original = Lattice.build(view, envelope, EnergyModel.from_profile(profile))
+    rng = np.random.default_rng(11)
+    for n_changes in (0, 1, 3, original.size // 2):
+        copy = dataclasses.replace(original, weight=original.weight.copy())
+        flat = copy.weight.reshape(-1)
+        flat[rng.integers(0, flat.shape[0], n_changes)] = rng.choice([0.0, 0.5, np.inf])
+        weights, up, up_j, down_j = copy.search_lists()
+        assert weights == flat.tolist()
+        assert up == copy.takeoff_layer.reshape(-1).tolist()
+        assert up_j == copy.takeoff_j.reshape(-1).tolist()
+        assert down_j == copy.landing_j.reshape(-1).tolist()
+        weights[0] = -1.0  # the search writes into its list: never into the shared one
+        assert copy.search_lists()[0] == flat.tolist()
