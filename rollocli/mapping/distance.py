@@ -146,12 +146,22 @@ class MapView:
             d = self.distance_m[c[..., 0], c[..., 1], c[..., 2]]
         else:
             voxels = c.reshape(-1, 3)
-            d = _surface_distance(self._obstacles, m.resolution_m, voxels).reshape(c.shape[:-1])
+            d = _surface_distance(self._obstacles, m.resolution_m, voxels, self._blocks)
+            d = d.reshape(c.shape[:-1])
         return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
+
+    @functools.cached_property
+    def _blocks(self) -> list[_Surface]:
+        """The last surface block :meth:`distance_at` built (of :attr:`_obstacles`), kept: the
+        local follower asks about nearly the same few points ten times a second."""
+        return []
 
 
 #: How far around the query points (voxels, x and y) :func:`surface_distance_m` looks first.
 _CROP_VOXELS = 16
+#: A kept block is built this much wider (voxels, x and y), so that the next queries, a few
+#: centimetres on, still lie :data:`_CROP_VOXELS` inside it.
+_KEEP_VOXELS = 8
 
 
 @dataclass(frozen=True)
@@ -191,6 +201,18 @@ class _Surface:
         tree = cKDTree(indices) if indices.shape[0] else None
         return cls(obstacle, indices, tree, lo, hi)
 
+    def holds(
+        self, q_lo: tuple[int, int], q_hi: tuple[int, int], margin: int, shape: tuple[int, ...]
+    ) -> bool:
+        """Whether queries spanning ``q_lo``–``q_hi`` (x, y) lie ``margin`` inside the block
+        (or the block reaches the grid's edge on that side)."""
+        for axis in (0, 1):
+            if self.lo[axis] > 0 and q_lo[axis] - margin < self.lo[axis]:
+                return False
+            if self.hi[axis] < shape[axis] and q_hi[axis] + margin + 1 > self.hi[axis]:
+                return False
+        return True
+
     def nearest(self, voxels: NDArray[np.intp], shape: tuple[int, int, int]) -> NDArray[np.intp]:
         """Index into :attr:`indices` of the nearest surface voxel to each voxel (N, 3) of the
         block, or -1 where an obstacle outside the block could be as near."""
@@ -227,9 +249,17 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
 
 
 def _surface_distance(
-    obstacle: NDArray[np.bool_], res: float, voxels: NDArray[np.intp]
+    obstacle: NDArray[np.bool_],
+    res: float,
+    voxels: NDArray[np.intp],
+    kept: list[_Surface] | None = None,
 ) -> NDArray[np.float32]:
-    """:func:`surface_distance_m` on an obstacle mask."""
+    """:func:`surface_distance_m` on an obstacle mask.
+
+    ``kept``: a one-block cache (of this mask): its block is used when the queries lie at least
+    :data:`_CROP_VOXELS` inside it, else a new block :data:`_KEEP_VOXELS` wider is built and kept.
+    Either way every distance is exact (a block only tells which surface voxels to look at).
+    """
     out = np.full(voxels.shape[0], np.inf, dtype=np.float32)
     if voxels.shape[0] == 0:
         return out
@@ -240,15 +270,17 @@ def _surface_distance(
     if free.shape[0] == 0:
         return out
     q = voxels[free]
-    lo = (
-        max(0, int(q[:, 0].min()) - _CROP_VOXELS),
-        max(0, int(q[:, 1].min()) - _CROP_VOXELS),
-    )
-    hi = (
-        min(shape[0], int(q[:, 0].max()) + _CROP_VOXELS + 1),
-        min(shape[1], int(q[:, 1].max()) + _CROP_VOXELS + 1),
-    )
-    block = _Surface.of(obstacle, lo, hi)
+    q_lo = (int(q[:, 0].min()), int(q[:, 1].min()))
+    q_hi = (int(q[:, 0].max()), int(q[:, 1].max()))
+    block = kept[0] if kept else None
+    if block is None or not block.holds(q_lo, q_hi, _CROP_VOXELS, shape):
+        crop = _CROP_VOXELS + (_KEEP_VOXELS if kept is not None else 0)
+        lo = (max(0, q_lo[0] - crop), max(0, q_lo[1] - crop))
+        hi = (min(shape[0], q_hi[0] + crop + 1), min(shape[1], q_hi[1] + crop + 1))
+        block = _Surface.of(obstacle, lo, hi)
+        if kept is not None:
+            kept[:] = [block]
+    lo, hi = block.lo, block.hi
     nearest = block.nearest(q, shape)
     found = block.indices[np.maximum(nearest, 0)] if block.indices.shape[0] else q.copy()
     missing = np.flatnonzero(nearest < 0)

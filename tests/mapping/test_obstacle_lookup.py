@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 from scipy.ndimage import distance_transform_edt
 
 from rollocli.config import load_mission
 from rollocli.geometry import Box
-from rollocli.mapping import MapView, OccupancyMap, obstacle_distance_m
+from rollocli.mapping import MapView, OccupancyMap, distance, obstacle_distance_m
 from rollocli.mapping.distance import band_distance_m, surface_distance_m
 
 
@@ -88,3 +90,34 @@ def test_a_view_reads_the_map_as_it_was_at_its_first_read() -> None:
     assert np.array_equal(lazy.distance_at(points), full.distance_at(points))
     assert lazy.distance_at(points)[1] > 0.0  # not the new box
     assert MapView.build(m, 0.325, 0.45).distance_at(points)[1] == 0.0
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_kept_block_serves_a_walk_of_queries_exactly(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A follower's queries drift a few cm per call: the view keeps its block while they lie
+    well inside it, builds a new one when they leave, and reads the full transform throughout."""
+    m = _noisy_course(seed)
+    view = MapView.build(m, 0.325, 0.45)
+    full = obstacle_distance_m(m)
+    rng = np.random.default_rng(seed)
+    p = np.array([1.0, 0.8, 0.25])
+    built: list[object] = []
+    of = distance._Surface.of
+
+    def counted(cls: object, *args: Any) -> distance._Surface:
+        built.append(args)
+        return of(*args)
+
+    monkeypatch.setattr(distance._Surface, "of", classmethod(counted))
+    for _ in range(60):
+        p[:2] += rng.uniform(0.0, 0.15, 2)  # north-east, a metre in ~15 calls
+        pts = p + rng.uniform(-0.8, 0.8, (12, 3)) * np.array([1.0, 1.0, 0.2])
+        got = view.distance_at(pts)
+        idx = m.index_of(pts)
+        inside = m.contains_index(idx)
+        c = np.clip(idx, 0, np.array(m.shape) - 1)
+        expected = np.where(inside, full[c[:, 0], c[:, 1], c[:, 2]].astype(float), np.inf)
+        assert np.array_equal(got, expected)
+    assert 1 < len(built) < 30  # kept between calls, renewed as the walk moves on
