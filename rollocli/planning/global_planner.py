@@ -530,9 +530,21 @@ def rolling_turn_rad(
 
 
 # ---------------------------------------------------------------------- following
+def _points_of(path: HybridPath) -> NDArray[np.float64]:
+    """The path's node positions, read-only, computed once per path (the follower asks twice
+    per 10 Hz cycle); recomputed should the node list grow."""
+    cached: tuple[int, NDArray[np.float64]] | None = path.__dict__.get("_points")
+    if cached is None or cached[0] != len(path.nodes):
+        pts = path.points_m()
+        pts.flags.writeable = False
+        cached = (len(path.nodes), pts)
+        object.__setattr__(path, "_points", cached)
+    return cached[1]
+
+
 def nearest_node_index(path: HybridPath, p_now: ArrayLike, from_index: int = 0) -> int:
     """Return the index of the path node nearest to ``p_now`` (3-D), at or after ``from_index``."""
-    pts = path.points_m()[from_index:]
+    pts = _points_of(path)[from_index:]
     if pts.shape[0] == 0:
         return max(len(path.nodes) - 1, 0)
     d = np.linalg.norm(pts - np.asarray(p_now, dtype=float).reshape(3), axis=1)

@@ -15,7 +15,15 @@ from scipy.spatial import cKDTree
 from rollocli.config import load_profile
 from rollocli.geometry import Box
 from rollocli.mapping import LocalMap, MapView, OccupancyMap
-from rollocli.planning import EnergyModel, Lattice, LocalPlanner, ObstaclePoints, VehicleEnvelope
+from rollocli.planning import (
+    EnergyModel,
+    HybridPath,
+    Lattice,
+    LocalPlanner,
+    ObstaclePoints,
+    VehicleEnvelope,
+    nearest_node_index,
+)
 from rollocli.planning import primitives as prim
 from rollocli.vehicle import Mode
 
@@ -135,3 +143,15 @@ def test_search_lists_of_lattice_copies_equal_fresh_conversions() -> None:
         assert down_j == copy.landing_j.reshape(-1).tolist()
         weights[0] = -1.0  # the search writes into its list: never into the shared one
         assert copy.search_lists()[0] == flat.tolist()
+
+
+def test_nearest_node_reads_the_path_points_once_and_follows_a_grown_path() -> None:
+    rng = np.random.default_rng(5)
+    nodes = [(float(x), float(y), 0.2, Mode.ROLLING) for x, y in rng.uniform(0, 5, (30, 2))]
+    path = HybridPath(nodes, 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0)
+    for p in rng.uniform(0, 5, (20, 3)):
+        for start in (0, 7):
+            d = np.linalg.norm(path.points_m()[start:] - p, axis=1)
+            assert nearest_node_index(path, p, start) == start + int(np.argmin(d))
+    nodes.append((9.0, 9.0, 0.2, Mode.ROLLING))  # a path whose node list grew
+    assert nearest_node_index(path, np.array([9.0, 9.0, 0.2])) == len(nodes) - 1
