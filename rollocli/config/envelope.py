@@ -15,8 +15,21 @@ are the same vehicle. The shape is a **flat vertical cylinder** about the centre
 
 A sphere that holds the vehicle is 0.78 m tall as well as wide; the cylinder flies a 0.75 m window
 the sphere cannot enter. ``half_width_m`` is the reach across the direction of travel (the wheels
-or the props along the body axes): the narrowest gap the vehicle could pass, which the mission
-checks use as a necessary condition.
+or the props along the body axes): 0.325 m, half the 0.65 m the vehicle is across.
+
+**Why the planners need the turning radius, and the one passage rule.** The global lattice has
+no heading: a node is a position only, and any node may be left in any of its 8 directions, so
+a node is usable only where the vehicle fits *at every heading* (it may turn on the spot there):
+the horizontal distance to the nearest obstacle voxel must be at least ``radius_m``, not
+``half_width_m``. Added to that come the map's rounding (a box fills every 0.1 m voxel it
+overlaps, and distances are measured voxel centre to voxel face) and the lattice's spacing (a
+node every ``LATTICE_STRIDE`` voxels: the free band must hold one). :meth:`passage_width_m`
+turns these into the narrowest straight passage the lattice is sure to plan through (1.10 m for
+the Rollocopter), and the mission checks (``config/mission.py``) rasterise the mission with half
+of it: what they accept, the planner can plan; what it cannot, they refuse (roll-only: exit 2).
+A heading-aware lattice (x, y, yaw nodes, the vehicle's rectangle per heading) would let the
+0.65 m wide vehicle roll a 0.75 m straight corridor and turn only where the full circle fits;
+that needs a 3-D search per layer and motion primitives between headings, not done here.
 """
 
 from __future__ import annotations
@@ -24,9 +37,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from rollocli.config.bounds import MAP_RESOLUTION_M
 from rollocli.config.profile import Profile
 
-__all__ = ["TILT_MARGIN_M", "VehicleEnvelope"]
+__all__ = ["LATTICE_STRIDE", "TILT_MARGIN_M", "VehicleEnvelope"]
+
+#: The global lattice's node spacing in map voxels (``planning/lattice.py`` ``LatticeOptions``
+#: takes its default from here, so the passage rule and the planner use the same spacing).
+LATTICE_STRIDE = 2
 
 #: Added to the half height for the frame's attitude in flight.
 TILT_MARGIN_M = 0.025
@@ -88,6 +106,25 @@ class VehicleEnvelope:
             rolling_height_m=frame.body_size_m[2],
             resting_height_m=frame.body_size_m[2],
         )
+
+    def passage_width_m(
+        self, resolution_m: float = MAP_RESOLUTION_M, stride: int = LATTICE_STRIDE
+    ) -> float:
+        """Narrowest straight passage (between faces, axis-aligned) the lattice surely plans.
+
+        A box occupies every voxel it overlaps, so a passage ``W`` wide keeps at least
+        ``floor(W / res) - 1`` whole free voxels ``N``. A node (at a voxel centre, one in every
+        ``stride``) is usable when its centre is ``radius_m`` from the free band's faces (the
+        distance maps measure centre to the obstacle voxel's face, which is the band's face);
+        the voxel centres that qualify are the integers ``j`` in ``[r/res - 1/2, N - r/res -
+        1/2]``, and ``stride`` consecutive ones hold a node whatever the alignment. The width is
+        ``(N_min + 1) · res`` for the least such ``N``: 1.10 m for r = 0.39 m, res 0.1, stride 2.
+        """
+        ratio = self.radius_m / resolution_m
+        n = 0
+        while math.floor(n - ratio - 0.5 + 1e-9) - math.ceil(ratio - 0.5 - 1e-9) + 1 < stride:
+            n += 1
+        return (n + 1) * resolution_m
 
     @property
     def rolling_radius_m(self) -> float:

@@ -234,12 +234,15 @@ class LocalizationFailure:
 class Envelope:
     """What of the vehicle the mission checks need: its width and height when resting.
 
-    Taken from :class:`~rollocli.config.envelope.VehicleEnvelope`, the envelope the planners use;
-    the checks use its width across the direction of travel, the narrowest gap the vehicle could
-    pass (a necessary condition: the planners, turning on the spot, need its full radius).
+    Taken from :class:`~rollocli.config.envelope.VehicleEnvelope`, the envelope the planners use.
+    The start and the goals must keep half the vehicle's width + the buffer from every solid (the
+    vehicle fits there); the routes between them need the planner's passage
+    (:meth:`~rollocli.config.envelope.VehicleEnvelope.passage_width_m`: the lattice has no
+    heading, so it needs the turning circle plus the map's rounding), so that whatever the checks
+    accept, the planner can plan.
 
     Attributes:
-        half_width_m: half the widest extent in the horizontal plane (wheels or propellers).
+        half_width_m: half the vehicle's width across the direction of travel.
         height_m: from the lowest point (the wheels' contact) to the top when resting.
         centre_height_m: height of the centre of mass above the support when resting.
         takeoff_clearance_m: the profile's down clearance that ends a take-off.
@@ -249,6 +252,7 @@ class Envelope:
     height_m: float
     centre_height_m: float
     takeoff_clearance_m: float
+    passage_width_m: float
 
     @classmethod
     def from_profile(cls, profile: Profile) -> Envelope:
@@ -259,7 +263,13 @@ class Envelope:
             e.resting_height_m,
             e.wheel_radius_m,
             profile.controller.mode.takeoff_clearance_m,
+            e.passage_width_m(),
         )
+
+    def passage_radius_m(self, buffer_m: float) -> float:
+        """Half the free width a route needs: the planner's passage, or the vehicle's width + the
+        buffer when that is wider (a large buffer is still kept)."""
+        return max(0.5 * self.passage_width_m, self.half_width_m + buffer_m)
 
     @property
     def width_m(self) -> float:
@@ -535,6 +545,7 @@ class Mission:
         for where, point in self._points():
             self._check_clearance(where, point.x_m, point.y_m, envelope)
         reach = self._reachability(envelope)
+        reach.check_start(self.mobility)
         for where, point in self._points():
             reach.check(where, point, self.mobility)
         return self.warnings(profile)
@@ -628,7 +639,11 @@ class Mission:
 
 
 def _vehicle_phrase(envelope: Envelope, buffer_m: float) -> str:
-    return f"with the vehicle's {envelope.width_m:.2f} m width + {buffer_m:g} m buffer"
+    width = 2.0 * envelope.passage_radius_m(buffer_m)
+    return (
+        f"through passages at least {width:.2f} m wide (the vehicle's turning circle, as the "
+        "planner has no heading, plus the map's rounding)"
+    )
 
 
 class _Reachability:
@@ -636,7 +651,8 @@ class _Reachability:
 
     Cells are 0.05 m across and 0.1 m high; a cell at layer k stands for the vehicle's lowest point
     at ``k · 0.1`` m. A cell is free when no solid overlapping the vehicle's height there is within
-    half-width + buffer of its centre (the vehicle may rest on a top: touching it is free). Rolling
+    :meth:`Envelope.passage_radius_m` of its centre (the vehicle may rest on a top: touching it is
+    free). Rolling
     cells are free cells on a support: the floor, or a platform top with both wheels on it.
     Connectivity is by faces (6 neighbours), so a platform is never rolled onto from the floor.
     """
@@ -645,7 +661,12 @@ class _Reachability:
         self.mission = mission
         self.envelope = envelope
         buffer = mission.safety_buffer_m
-        radius = envelope.half_width_m + buffer
+        radius = envelope.passage_radius_m(buffer)
+        # A start or goal need only keep half-width + buffer (checked before): the free cells
+        # nearest it may be this much further off (diagonally, in a corner); the planner snaps
+        # its start and goal to a node 0.6 m away at most.
+        gap = max(0.0, radius - (envelope.half_width_m + buffer))
+        self.reach_cells = 1 + math.ceil(gap * math.sqrt(2.0) / _CELL_XY_M - 1e-9)
         (x0, y0, _), (x1, y1, z1) = mission.bounds_m
         self.origin_m = (x0, y0)
         nx = max(1, math.ceil((x1 - x0) / _CELL_XY_M))
@@ -729,9 +750,11 @@ class _Reachability:
         if runs.shape[0] == 0:
             return set()
         i, j = self._cell(x, y)
-        # The neighbours absorb the cell-centre offset of a point that just clears a face.
+        # The neighbours absorb the cell-centre offset of a point that just clears a face, and
+        # the gap between the point's clearance and the passage's (see ``reach_cells``).
+        r = self.reach_cells
         near = labels[
-            int(runs[0]) : int(runs[-1]) + 1, max(0, i - 1) : i + 2, max(0, j - 1) : j + 2
+            int(runs[0]) : int(runs[-1]) + 1, max(0, i - r) : i + r + 1, max(0, j - r) : j + r + 1
         ]
         return {int(v) for v in np.unique(near) if v != 0}
 
@@ -747,6 +770,15 @@ class _Reachability:
     def on_ground(self, point: Waypoint) -> bool:
         """Whether ``point`` can be rolled to from the start."""
         return self._connected("rolling", point, column=False)
+
+    def check_start(self, mobility: Mobility) -> None:
+        """Raise :class:`ConfigError` when the start has no room for the planner to start from."""
+        kind = {Mobility.ROLL_ONLY: "rolling", Mobility.FLY_ONLY: "flying"}.get(mobility, "any")
+        layer = slice(self.start_layer, self.start_layer + 1)
+        if not self._ids(kind, *self.start_xy, layer):
+            phrase = _vehicle_phrase(self.envelope, self.mission.safety_buffer_m)
+            msg = f"no room to start from: the planner needs {phrase.removeprefix('through ')}"
+            raise ConfigError(self.mission.source, "start", msg)
 
     def check(self, where: str, point: Waypoint, mobility: Mobility) -> None:
         """Raise :class:`ConfigError` when ``point`` cannot be reached with ``mobility``."""

@@ -433,7 +433,7 @@ def _prefer_rolling(
 def _goal_layers(
     lattice: Lattice, goal_p: NDArray[np.float64], opts: GlobalPlannerOptions
 ) -> list[int]:
-    flight = [_nearest_layer(lattice, float(goal_p[2]))] if lattice.layers > 1 else []
+    flight = _flight_goal_layer(lattice, goal_p, opts)
     if opts.goal_mode is Mode.ROLLING:
         return [0]
     if opts.goal_mode is Mode.FLYING:
@@ -447,6 +447,28 @@ def _goal_layers(
     if rollable_near or math.isfinite(lattice.weight[0, a, b]):
         return [0]
     return flight
+
+
+def _flight_goal_layer(
+    lattice: Lattice, goal_p: NDArray[np.float64], opts: GlobalPlannerOptions
+) -> list[int]:
+    """The flight layer a flown goal ends in: the nearest to its height with a usable node near it.
+
+    The layer nearest the goal's height is not always usable: a goal on a platform 0.6-1.0 m
+    high has its nearest layer inside the platform (the cylinder's lower half reaches into the
+    top's voxels), and the vehicle must end over the goal one layer up. Layers are tried by
+    height difference, the higher first on a tie (what blocks a goal's layer is most often the
+    surface it stands on); the goal counts as reached over it (the pipeline compares x-y only).
+    """
+    if lattice.layers <= 1:
+        return []
+    z = float(goal_p[2])
+    heights = lattice.layer_z_m
+    order = sorted(range(1, lattice.layers), key=lambda n: (abs(float(heights[n]) - z), -n))
+    for n in order:
+        if _nearest_usable(lattice, goal_p, [n], opts.snap_radius_m):
+            return [n]
+    return [order[0]]
 
 
 def _path(lattice: Lattice, ids: list[int], cost: float, expanded: int, dt: float) -> HybridPath:

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from rollocli.config.envelope import LATTICE_STRIDE
 from rollocli.config.mission import Mobility  # the mission's option is the planner's
 from rollocli.mapping.distance import MapView
 from rollocli.planning.costs import EnergyModel, VehicleEnvelope
@@ -71,7 +72,7 @@ class LatticeOptions:
         max_step_m: step height the wheels climb (for the support map).
     """
 
-    stride: int = 2
+    stride: int = LATTICE_STRIDE  # the mission checks' passage rule assumes the same
     vertical_stride: int = 2
     flight_heights_m: tuple[float, ...] | None = None
     buffer_m: float = 0.3
