@@ -78,8 +78,9 @@ class SupportMap:
         occ = m.occupied
         occ[:, :, 0] = True
         nz = occ.shape[2]
-        # Length of the contiguous occupied run from the floor layer up.
-        top = np.cumprod(occ, axis=2, dtype=np.uint8).sum(axis=2, dtype=np.intp)
+        # Length of the contiguous occupied run from the floor layer up: the first free layer,
+        # or every layer when the column is full.
+        top = np.where(occ.all(axis=2), nz, np.argmin(occ, axis=2)).astype(np.intp)
         height = m.origin_m[2] + top * res
         k = np.arange(nz)
         above = occ & (k[None, None, :] >= top[:, :, None])

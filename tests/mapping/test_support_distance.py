@@ -115,3 +115,19 @@ def test_mapper_clears_only_the_local_window_on_localization_loss() -> None:
     mapper.localization_lost()
     assert mapper.local_map.obstacle_mask().sum() == 0
     assert mapper.global_map.obstacle_mask().sum() == 2
+
+
+def test_support_height_is_the_run_of_occupied_voxels_from_the_floor() -> None:
+    """Random columns, some full to the top: the surface is the top of the floor's run."""
+    rng = np.random.default_rng(8)
+    m = OccupancyMap(((0.0, 0.0, 0.0), (3.0, 2.0, 1.0)), 0.1)
+    m.observed[:] = True
+    m.logodds[:] = np.where(rng.random(m.shape) < 0.8, 1.0, -1.0).astype(np.float32)
+    m.logodds[:4] = 1.0  # full columns
+    occ = m.occupied
+    occ[:, :, 0] = True
+    run = np.cumprod(occ, axis=2, dtype=np.uint8).sum(axis=2, dtype=np.intp)
+    support = SupportMap.from_occupancy(m, 0.325, 0.45)
+    assert np.array_equal(support.height_m, m.origin_m[2] + run * m.resolution_m)
+    assert (run[:4] == m.shape[2]).all()
+    assert (run[4:] < m.shape[2]).any()
