@@ -282,7 +282,8 @@ class Lidar(Component):
         keep = np.flatnonzero(
             np.isfinite(ranges) & (ranges >= lid.min_range_m) & (ranges <= lid.max_range_m)
         )
-        points = self.directions[keep] * ranges[keep, None]
+        # np.take gathers rows several times faster than fancy indexing; the same values.
+        points = np.take(self.directions, keep, axis=0) * ranges.take(keep)[:, None]
         points[:, 2] += lid.mount_height_m
         self.reading = PointCloud(state.t_s, points, int(self.directions.shape[0]))
 
