@@ -334,7 +334,7 @@ def estimate_mission(
             s,
             profile,
             limits,
-            clearance_m=view.distance_at(_axle_points(s, profile)).tolist(),
+            clearance_m=lateral_clearance_m(view, _axle_points(s, profile)).tolist(),
             end_speed_m_s=math.inf if k < len(stretches) - 1 else 0.0,
         )
         for k, s in enumerate(stretches)
@@ -368,6 +368,24 @@ def estimate_mission(
 
 #: The take-off's z velocity loop lags its ramp by about 1 / k_p (velocity_z kp 4: 0.25 s).
 TAKEOFF_LAG_S = 0.25
+
+
+def lateral_clearance_m(view: MapView, p_world_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The room beside the vehicle at axle points (N, 3): what the rolling speed's corridor rule
+    reads (planning/speed.py).
+
+    The rule keeps the cross-track error, which is sideways, inside the spare width each side, so
+    it reads the horizontal distance to anything within the vehicle's height band (the view's
+    flight-envelope band distance), not the 3-D distance: under a roof 0.4 m above the axle
+    (the low tunnel) the 3-D distance is the roof's, the spare width read ~0 and the whole
+    stretch was rolled at 0.1 m/s, though the walls stood 0.6 m away. Outside the grid: inf.
+    """
+    m = view.occupancy
+    idx = m.index_of(p_world_m)
+    inside = m.contains_index(idx)
+    c = np.clip(idx, 0, np.array(m.shape) - 1)
+    d = view.flight_distance_m[c[..., 0], c[..., 1], c[..., 2]].astype(float)
+    return np.asarray(np.where(inside, d, np.inf), dtype=float)
 
 
 def _trapezoid_s(length_m: float, cruise_m_s: float, accel_m_s2: float) -> float:
@@ -693,7 +711,7 @@ class Autonomy:
             path.nodes,
             self.profile,
             self._rolling_limits,
-            view.distance_at(path.points_m()) if path.nodes else None,
+            lateral_clearance_m(view, path.points_m()) if path.nodes else None,
         )
         self.progress.replans += 1
         if self.recorder is not None:

@@ -362,7 +362,8 @@ def rolling_speed_plan(
         least_turn_deg: heading changes below this are not corners.
         end_speed_m_s: the speed the stretch ends at (0: it stops at its end). A stretch that
             ends in a take-off does not stop: the take-off is asked for while rolling up to
-            its spot, and the take-off itself brakes the roll.
+            its spot, and the take-off itself brakes the roll; nor does it turn on the spot at
+            its last corner (the heading at a take-off is free).
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -396,6 +397,10 @@ def rolling_speed_plan(
     zone = np.zeros((len(corner), 2))
     for k, theta in enumerate(corner):
         tangent = 0.5 * min(lengths[k], lengths[k + 1])
+        if k == len(corner) - 1 and end_speed_m_s > 0.0:
+            # Into a take-off the heading after the last corner is free (the vehicle turns in
+            # the air, if at all): the corner needs room on its incoming leg only.
+            tangent = 0.5 * lengths[k]
         radius = min(limits.arc_radius_m, tangent / max(math.tan(theta / 2.0), 1e-9))
         if radius < limits.min_radius_m or theta > math.radians(135.0):
             spot[k] = True
