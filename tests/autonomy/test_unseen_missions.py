@@ -34,13 +34,7 @@ FLY_ONLY = [6, 7, 37, 38]
 REFUSE = [16, 31]
 
 # Today's main fails these for a real reason (see /work/notes/h5-unseen.md).
-KNOWN_BUGS = {
-    7: (
-        "fly-only goal on a 0.8 m platform: planning/global_planner.py _goal_layers picks the one "
-        "flight layer nearest the goal's height, which the platform's top blocks (0.6/0.8/1.0 m "
-        "tops fail, 0.5/0.7 plan): NoPathError after the checks accepted it"
-    ),
-}
+KNOWN_BUGS: dict[int, str] = {}
 
 
 @functools.cache
@@ -96,7 +90,8 @@ def test_a_mission_with_a_route_is_accepted_and_planned_as_the_geometry_says(
 def test_a_mission_without_a_route_is_refused_by_the_checks(seed: int, tmp_path: Path) -> None:
     gen = _generated(seed)
     mission = load_mission(gen.write(tmp_path))
-    with pytest.raises(ConfigError, match="not reachable"):
+    # A goal cut off, or a start with no room for the planner to start from (h6-envelope).
+    with pytest.raises(ConfigError, match=r"not reachable|no room to start from"):
         mission.check_against(PROFILE)
 
 
@@ -118,16 +113,6 @@ def test_rollo_plan_refuses_a_mission_without_a_route_in_one_line(tmp_path: Path
     assert "Traceback" not in p.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=NoPathError,
-    reason=(
-        "the mission checks accept a corridor as wide as the vehicle's 0.65 m across plus the "
-        "buffers (config/mission.py Envelope.half_width_m), the planner needs its 0.78 m "
-        "turning circle plus a voxel (planning/global_planner.py plan: 'the start ... is too "
-        "close to an obstacle', exit 1; rollo sim: no_path after 10 s)"
-    ),
-)
 def test_a_corridor_the_checks_accept_is_one_the_planner_can_roll(tmp_path: Path) -> None:
     # A stranger's 0.9 m corridor, roll-only: the README promises exit 2 for a corridor
     # narrower than the vehicle and its buffer. Either the checks refuse it, or it is planned.

@@ -24,6 +24,11 @@ from rollocli.config.mission import (
 from rollocli.errors import ConfigError
 
 MISSIONS = sorted(p.stem for p in bundled_dir("missions").glob("*.yaml"))
+# What the routes need (config/envelope.py passage_width_m: the 0.78 m turning circle + rounding).
+PASSAGE = (
+    "through passages at least 1.10 m wide (the vehicle's turning circle, as the planner has no "
+    "heading, plus the map's rounding)"
+)
 PROFILE = load_profile()
 # Vehicle half-width (track/2 + wheel width/2) + the default 0.1 m buffer.
 CLEARANCE_M = 0.62 / 2 + 0.03 / 2 + 0.1
@@ -214,9 +219,7 @@ def test_test_course_rolling_only_needs_the_obstacles_out() -> None:
     with pytest.raises(ConfigError) as info:
         load_mission("test_course", mobility="roll-only").check_against(PROFILE)
     assert info.value.field == "laps.waypoints[0]"
-    assert info.value.message == (
-        "not reachable on the ground with the vehicle's 0.65 m width + 0.1 m buffer"
-    )
+    assert info.value.message == f"not reachable on the ground {PASSAGE}"
     load_mission("test_course", mobility="fly-only").check_against(PROFILE)
 
 
@@ -277,7 +280,7 @@ def test_hop_obstacle_and_low_tunnel_decisions() -> None:
         load_mission("low_tunnel", mobility="fly-only").check_against(PROFILE)
     assert info.value.field == "goals[0]"
     assert info.value.message.startswith(
-        "not reachable in flight with the vehicle's 0.65 m width + 0.1 m buffer "
+        f"not reachable in flight {PASSAGE} "
         "(too low to take off or fly under: box-1 (world.boxes[0]) leaves 0.60 m < 0.80 m)"
     )
 
@@ -317,9 +320,10 @@ def test_start_outside_the_world(tmp_path: Path) -> None:
     )
 
 
-@pytest.mark.parametrize(("width_m", "passes"), [(0.8, False), (0.84, False), (0.95, True)])
+@pytest.mark.parametrize(("width_m", "passes"), [(0.8, False), (0.95, False), (1.15, True)])
 def test_narrow_corridor_for_roll_only(tmp_path: Path, width_m: float, passes: bool) -> None:
-    # A 2 m stretch of the corridor narrowed to width_m; the vehicle needs 2 × 0.425 = 0.85 m.
+    # A 2 m stretch of the corridor narrowed to width_m; the planner needs 1.10 m (the check's
+    # 0.05 m raster may ask up to 0.05 m more), though the vehicle is 0.65 m across.
     data = _corridor(mobility="roll-only")
     narrow = 1.2 - width_m
     data["world"]["boxes"] = [
@@ -331,13 +335,13 @@ def test_narrow_corridor_for_roll_only(tmp_path: Path, width_m: float, passes: b
     err = _error(tmp_path, data, check=True)
     assert (err.field, err.message) == (
         "goals[0]",
-        "not reachable on the ground with the vehicle's 0.65 m width + 0.1 m buffer",
+        f"not reachable on the ground {PASSAGE}",
     )
     # Hybrid: the corridor's top is open, so the goal can be flown to; a warning, not an error.
     data["mobility"] = "hybrid"
     assert _load(tmp_path, data).check_against(PROFILE) == [
-        f"{tmp_path / 'x.yaml'}: goals[0]: not reachable on the ground with the vehicle's "
-        "0.65 m width + 0.1 m buffer: the vehicle must fly part of the way"
+        f"{tmp_path / 'x.yaml'}: goals[0]: not reachable on the ground {PASSAGE}: "
+        "the vehicle must fly part of the way"
     ]
 
 
@@ -348,7 +352,7 @@ def test_narrow_corridor_under_a_cover_cannot_be_flown_either(tmp_path: Path) ->
     err = _error(tmp_path, data, check=True)
     assert (err.field, err.message) == (
         "goals[0]",
-        "not reachable rolling or flying with the vehicle's 0.65 m width + 0.1 m buffer",
+        f"not reachable rolling or flying {PASSAGE}",
     )
 
 
