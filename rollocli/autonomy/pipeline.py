@@ -326,7 +326,10 @@ def estimate_mission(
     )
     limits = rolling_limits(mission, profile)
     view = _mission_view(mission, profile, boxes_known)
-    stretches = rolling_stretches([n for leg in legs for n in leg.nodes])
+    nodes = [n for leg in legs for n in leg.nodes]
+    stretches = rolling_stretches(nodes)
+    # The first stretch starts from the mission's start heading when the mission starts rolling.
+    starts_rolling = bool(nodes) and nodes[0][3] is Mode.ROLLING
     # Every stretch but the last ends in a take-off, which is asked for while still rolling
     # (AutonomyOptions.transition_distance_m short of the spot): it does not stop first.
     rolling = tuple(
@@ -336,13 +339,14 @@ def estimate_mission(
             limits,
             clearance_m=lateral_clearance_m(view, _axle_points(s, profile)).tolist(),
             end_speed_m_s=math.inf if k < len(stretches) - 1 else 0.0,
+            start_heading_rad=mission.start_yaw_rad if k == 0 and starts_rolling else None,
         )
         for k, s in enumerate(stretches)
     )
     rolled = sum(leg.rolling_distance_m for leg in legs)
     other_j = sum(leg.estimated_energy_j for leg in legs) - rolled * energy.rolling_j_per_m
     other_s = sum(leg.estimated_time_s for leg in legs) - rolled / energy.rolling_speed_m_s
-    turn = sum(float(r.corner_rad[r.spot_turn].sum()) for r in rolling)
+    turn = sum(float(r.corner_rad[r.spot_turn].sum()) + r.start_turn_rad for r in rolling)
     cruise = flight_cruise_m_s(mission, profile)
     for leg in legs:
         dj, ds = _flight_as_flown(leg.nodes, profile, energy, cruise)

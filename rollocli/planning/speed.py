@@ -236,6 +236,9 @@ class RollingSpeedPlan:
         time_s, energy_j: at the chosen speeds, turns on the spot included.
         spot_energy_j: the turns on the spot's share of ``energy_j``.
         limits: the limits used.
+        start_turn_rad: the turn on the spot from the heading the stretch starts with onto its
+            first segment (0 without a start heading, or when it is below a corner's
+            ``least_turn_deg``); in ``time_s``, ``energy_j`` and ``spot_energy_j``.
     """
 
     points_m: Floats
@@ -248,6 +251,7 @@ class RollingSpeedPlan:
     energy_j: float
     spot_energy_j: float
     limits: SpeedLimits
+    start_turn_rad: float = 0.0
 
     @property
     def mean_speed_m_s(self) -> float:
@@ -262,7 +266,7 @@ class RollingSpeedPlan:
             "energy_j": self.energy_j,
             "spot_turn_energy_j": self.spot_energy_j,
             "segment_speed_m_s": [round(float(v), 3) for v in self.segment_speed_m_s],
-            "turns_on_the_spot": int(self.spot_turn.sum()),
+            "turns_on_the_spot": int(self.spot_turn.sum()) + int(self.start_turn_rad > 0.0),
             "arcs": int((~self.spot_turn).sum()),
         }
 
@@ -346,6 +350,7 @@ def rolling_speed_plan(
     chord: int = 3,
     least_turn_deg: float = 20.0,
     end_speed_m_s: float = 0.0,
+    start_heading_rad: float | None = None,
 ) -> RollingSpeedPlan:
     """Choose the rolling speed of each stretch between corners and add up time and energy.
 
@@ -364,6 +369,10 @@ def rolling_speed_plan(
             ends in a take-off does not stop: the take-off is asked for while rolling up to
             its spot, and the take-off itself brakes the roll; nor does it turn on the spot at
             its last corner (the heading at a take-off is free).
+        start_heading_rad: the heading the vehicle has at the stretch's start (a mission's
+            start), or None: a first segment more than ``least_turn_deg`` off it begins with a
+            turn on the spot (the follower turns on the spot past that from rest), priced by
+            :func:`rollocli.power.turns.best_spot_turn`.
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -456,6 +465,15 @@ def rolling_speed_plan(
             time_s += turn.time_s
             energy_j += turn.energy_j
             spot_j += turn.energy_j
+    start_turn = 0.0
+    if start_heading_rad is not None and len(heading):
+        off = abs((float(heading[0]) - start_heading_rad + math.pi) % (2.0 * math.pi) - math.pi)
+        if off >= math.radians(least_turn_deg):
+            turn = best_spot_turn(profile, off)
+            start_turn = off
+            time_s += turn.time_s
+            energy_j += turn.energy_j
+            spot_j += turn.energy_j
     node_speed = np.zeros(len(pts))
     for k in range(len(lengths)):
         node_speed[index[k] : index[k + 1] + 1] = speeds[k]
@@ -479,6 +497,7 @@ def rolling_speed_plan(
         energy_j=energy_j,
         spot_energy_j=spot_j,
         limits=limits,
+        start_turn_rad=start_turn,
     )
 
 

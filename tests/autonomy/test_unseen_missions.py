@@ -182,16 +182,8 @@ def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
     assert result.takeoffs >= 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "the plan ignores the start heading: open_floor facing away from the goal is planned "
-        "at the same 973 J with 0 rad of turns; the run spends 1895 J (+95 %) turning round "
-        "(autonomy/pipeline.py estimate_mission / planning/speed.py rolling_speed_plan start "
-        "from the first segment's heading, not mission.start_yaw_rad)"
-    ),
-)
+# Fixed by h2-energy (planning/speed.py rolling_speed_plan start_heading_rad): the plan turns
+# on the spot from the mission's start heading.
 def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path: Path) -> None:
     text = (ROOT / "missions" / "open_floor.yaml").read_text(encoding="utf-8")
     assert "yaw_deg: 0.0}" in text

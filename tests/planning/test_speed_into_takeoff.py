@@ -52,3 +52,18 @@ def test_a_roof_over_the_way_does_not_narrow_the_corridor() -> None:
     tunnel = max(estimate.rolling, key=lambda r: r.length_m)
     assert tunnel.length_m > 5.0
     assert float(tunnel.segment_speed_m_s.min()) > 0.5
+
+
+def test_a_stretch_begun_facing_away_starts_with_a_turn_on_the_spot() -> None:
+    from rollocli.power.turns import best_spot_turn  # noqa: PLC0415
+
+    line = np.stack([np.arange(0.0, 4.0 + 1e-9, 0.2), np.zeros(21)], axis=1)
+    ahead = rolling_speed_plan(line, PROFILE, LIMITS, thrust_mode="adaptive", start_heading_rad=0.1)
+    away = rolling_speed_plan(
+        line, PROFILE, LIMITS, thrust_mode="adaptive", start_heading_rad=np.pi
+    )
+    assert ahead.start_turn_rad == 0.0  # 6° off: below a corner, rolled out
+    turn = best_spot_turn(PROFILE, np.pi)
+    assert away.start_turn_rad == pytest.approx(np.pi)
+    assert away.energy_j - ahead.energy_j == pytest.approx(turn.energy_j)
+    assert away.time_s - ahead.time_s == pytest.approx(turn.time_s)
