@@ -45,7 +45,10 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import yaml  # noqa: E402
+
 from rollocli.config import load_mission, load_profile  # noqa: E402
+from rollocli.config.loader import load_yaml_mapping  # noqa: E402
 from rollocli.hil import LAYOUTS, Home  # noqa: E402
 from rollocli.hil.ardupilot import write_battery_script  # noqa: E402
 from rollocli.hil.motors import ArduPilotThrust  # noqa: E402
@@ -140,6 +143,23 @@ def _ardupilot_defaults(home: Home) -> str:
     }
     del home
     return "".join(f"{k} {v:g}\n" for k, v in lines.items())
+
+
+def _sim_profile(autopilot: str, tmp: Path) -> list[str]:
+    """``rollo sim --profile`` for the sim an autopilot's run is judged against.
+
+    ArduCopter's mixer raises the collective for yaw headroom where rollo's emulated autopilot
+    keeps it (README, "Real firmware in the loop"): a user who flies ArduCopter says so in the
+    profile (``autopilot: {emulate: ardupilot}``) and ``rollo sim`` then predicts what it
+    draws. PX4 keeps the collective, as the default does.
+    """
+    if autopilot != "ardupilot":
+        return []
+    data = dict(load_yaml_mapping(ROOT / "profiles" / "rollocopter.yaml", "rollocopter"))
+    data["autopilot"] = {**data.get("autopilot", {}), "emulate": "ardupilot"}
+    path = tmp / "rollocopter-ardupilot.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return ["--profile", str(path)]
 
 
 @contextlib.contextmanager
@@ -418,14 +438,29 @@ def main() -> int:
         print("firmware_in_loop: no SITL build to run: " + "; ".join(missing))
         return 2
     with tempfile.TemporaryDirectory() as tmp:
-        sim_log = Path(tmp) / "sim.mcap"
-        _rollo("sim", MISSION, "--out", str(sim_log), "--json", timeout_s=900)
-        sim = analyse(sim_log)
+        sims: dict[tuple[str, ...], dict[str, Any]] = {}
         for name in wanted:
             if any(m.startswith(name) for m in missing):
                 print(f"{name}: skipped, " + next(m for m in missing if m.startswith(name)))
                 continue
-            run_one(name, builds[name], sim, opts.out, tuple(opts.param))
+            profile = tuple(_sim_profile(name, Path(tmp)))
+            for key in {(), profile}:
+                if key not in sims:
+                    sim_log = Path(tmp) / f"sim-{len(sims)}.mcap"
+                    _rollo("sim", MISSION, *key, "--out", str(sim_log), "--json", timeout_s=900)
+                    sims[key] = analyse(sim_log)
+            if profile:
+                d = sims[()]
+                print(
+                    f"{name}: judged against rollo sim {' '.join(profile)} (autopilot.emulate: "
+                    f"{name}); with the default profile the sim gives "
+                    + ", ".join(
+                        f"{m} {d[m]['time_s']:.1f} s / {d[m]['energy_j'] / 1000.0:.1f} kJ"
+                        for m in MODES
+                        if m in d
+                    )
+                )
+            run_one(name, builds[name], sims[profile], opts.out, tuple(opts.param))
     return 0
 
 
