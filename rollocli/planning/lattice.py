@@ -34,7 +34,9 @@ is a consistent heuristic.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -114,6 +116,9 @@ class Lattice:
     c_min: float
     energy: EnergyModel
     feasible: NDArray[np.bool_] = field(repr=False)
+    #: The search's Python lists of this lattice's arrays, shared by its copies (see
+    #: :meth:`search_lists`).
+    _lists: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def plane(self) -> int:
@@ -267,6 +272,36 @@ class Lattice:
         if not math.isfinite(self.weight[layer, a, b]):
             self.weight[layer, a, b] = 0.0
 
+    def search_lists(self) -> tuple[list[float], list[int], list[float], list[float]]:
+        """The node weights, take-off layers, take-off and landing energies as flat lists.
+
+        A* reads them element by element, which Python lists do several times faster than
+        arrays. The copies a view's plans make share the lists of the vertical edges (never
+        changed) and the weights as first converted: a copy's weights are that list, copied,
+        with the few entries it changed (the start enabled) written over; a copy that changed
+        many (the all-rolling comparison) is converted afresh.
+        """
+        lists = self._lists
+        if "takeoff_layer" not in lists:
+            lists["takeoff_layer"] = self.takeoff_layer.reshape(-1).tolist()
+            lists["takeoff_j"] = self.takeoff_j.reshape(-1).tolist()
+            lists["landing_j"] = self.landing_j.reshape(-1).tolist()
+        flat = self.weight.reshape(-1)
+        base: tuple[NDArray[np.float64], list[float]] | None = lists.get("weight")
+        if base is None or base[0].shape != flat.shape:
+            weights: list[float] = flat.tolist()
+            lists["weight"] = (flat.copy(), weights)
+            weights = weights.copy()
+        else:
+            changed = np.flatnonzero(flat != base[0])
+            if changed.shape[0] > flat.shape[0] // 16:
+                weights = flat.tolist()
+            else:
+                weights = base[1].copy()
+                for i, v in zip(changed.tolist(), flat[changed].tolist(), strict=True):
+                    weights[i] = v
+        return weights, lists["takeoff_layer"], lists["takeoff_j"], lists["landing_j"]
+
     # ------------------------------------------------------------------ ids and positions
     def node_id(self, layer: int, a: int, b: int) -> int:
         """Flat id of the node at padded lattice cell (a, b) of ``layer``."""
@@ -289,6 +324,20 @@ class Lattice:
         dx = self.x_m[:, None] - goal_xy_m[0]
         dy = self.y_m[None, :] - goal_xy_m[1]
         return np.asarray(self.c_min * np.hypot(dx, dy), dtype=float)
+
+    def flight_heuristic_j(self, goals_on_ground: Iterable[bool]) -> float:
+        """What a flight node's heuristic adds to :meth:`heuristic_plane`'s, J.
+
+        When every goal is a ground node, a path from a flight node must land somewhere
+        first: at least the cheapest landing of the lattice. The sum stays consistent: a flight
+        edge costs at least c_min × its length, a landing at least that cheapest landing, and a
+        take-off or climb raises the heuristic by no more than it costs (nothing, or the landing
+        it then owes). 0 when a goal is in the air, or nothing can land.
+        """
+        if not all(goals_on_ground) or self.layers == 1:
+            return 0.0
+        finite = self.landing_j[np.isfinite(self.landing_j)]
+        return float(finite.min()) if finite.size else 0.0
 
     # ------------------------------------------------------------------ the graph as arrays
     def edge_list(self) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
