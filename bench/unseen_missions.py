@@ -23,9 +23,15 @@ The verdict, per leg and then for the mission:
 * ``refuse`` (one ``error:`` line, exit 2, no traceback): no loose route at all;
 * ``unclear``: anything else; only crashes, collisions and tracebacks count there.
 
-Run: ``nice -n 10 python bench/unseen_missions.py --count 40 --seeds 3 --jobs 2 --out runs/unseen``
-(``--first`` picks the first generator seed). A mission is reproduced from its seed alone:
-``python bench/unseen_missions.py --write SEED --out DIR`` writes it.
+Classes: traceback or multi-line error, not refused, refused with a route, no path where one
+exists, unexpected or missing take-off, take-offs other than the run's own plan, collision,
+time-out, run energy more than 10 % off the plan's, hung.
+
+Run: ``nice -n 10 python bench/unseen_missions.py --count 48 --seeds 3 --jobs 2 --out runs/unseen
+--jsonl runs/unseen.jsonl`` (``--first`` picks the first generator seed, ``--pick`` a list,
+``--summarise F`` reprints a ``--jsonl`` file's report, ``--judge-only`` the oracle alone). A
+mission is reproduced from its seed alone: ``python bench/unseen_missions.py --write SEED --out
+DIR`` writes it; failing ones are written to ``--out``.
 """
 
 from __future__ import annotations
@@ -660,6 +666,12 @@ def _kind_corridor(rng: np.random.Generator, feature: str) -> Doc:
     doc: Doc = {"schema": "rollo.mission/1", "name": "", "mobility": "hybrid", "world": world}
     start, goals = _ends(pieces)
     doc["start"], doc["goals"] = start, goals
+    # The heading along the first piece (towards its centre; a straight corridor's goal).
+    first = pieces[0] if len(pieces) > 1 else (goals[0]["x_m"],) * 2 + (goals[0]["y_m"],) * 2
+    cx, cy = (first[0] + first[2]) / 2, (first[1] + first[3]) / 2
+    if len(pieces) == 1:
+        cx, cy = goals[0]["x_m"], goals[0]["y_m"]
+    doc["_along_deg"] = math.degrees(math.atan2(cy - start["y_m"], cx - start["x_m"]))
     piece = pieces[int(rng.integers(len(pieces)))]
     frac = float(rng.uniform(0.35, 0.65))
     wall_h = world["walls"][0]["height_m"]
@@ -818,6 +830,13 @@ def generate(seed: int) -> Generated:
     group, feature = KINDS[int(rng.integers(len(KINDS)))]
     doc = _kind_corridor(rng, feature) if group == "corridor" else _kind_room(rng, feature)
     fly_only = rng.random() < 0.15
+    along = doc.pop("_along_deg", None)
+    if along is not None:
+        # A corridor's start faces along it 7 times in 10, any way otherwise (its own generator:
+        # the missions' geometry stays what it was).
+        heading = np.random.default_rng([seed, 1])
+        yaw = along if heading.random() < 0.7 else float(heading.uniform(-180.0, 180.0))
+        doc["start"]["yaw_deg"] = _r(yaw)
     if fly_only:
         doc["mobility"] = "fly-only"
     kind = f"{group}/{feature}" + ("/fly-only" if fly_only else "")
@@ -911,7 +930,7 @@ def run_case(gen: Generated, folder: Path, seeds: Sequence[int]) -> Case:
             return case
         if code == 0:
             case.plan = json.loads(out)
-        elif code == 2:
+        elif code == 2 and v in {"roll", "fly"}:
             case.failures.append(f"plan: refused a mission with a route ({lines[:1]})")
         elif code == 1 and any("no path" in s or "not reachable" in s for s in lines):
             if v in {"roll", "fly"}:
@@ -965,8 +984,16 @@ def run_case(gen: Generated, folder: Path, seeds: Sequence[int]) -> Case:
             t = int(d["takeoffs"])
             if v == "roll" and t > 0:
                 case.failures.append(f"{tag}: unexpected take-off ({t})")
-            if v == "fly" and t == 0 and outcome == "goal_reached":
+            # A fly-only run starts in its take-off: the sim counts changes *into* taking_off
+            # (simulation/mission.py), so its first take-off is not counted; not judged here.
+            fly_only = gen.doc["mobility"] == "fly-only"
+            if v == "fly" and t == 0 and outcome == "goal_reached" and not fly_only:
                 case.failures.append(f"{tag}: missing take-off")
+            # Whatever the oracle says: the run should do what its own plan (same world) said.
+            if case.plan is not None and not fly_only and not gen.hidden:
+                planned = int(case.plan["takeoffs"])
+                if t != planned and outcome == "goal_reached":
+                    case.failures.append(f"{tag}: {t} take-off(s), its plan {planned}")
             pred = d.get("predicted_energy_j")
             if outcome == "goal_reached" and pred and not gen.hidden:
                 off = float(d["energy_j"]) / float(pred) - 1.0
@@ -983,6 +1010,7 @@ def _classes(failure: str) -> str:
         "refused a mission",
         "no path where",
         "unexpected take-off",
+        "its plan",
         "missing take-off",
         "collision",
         "time-out",
@@ -1001,15 +1029,19 @@ def _record(case: Case) -> Doc:
     if case.plan is not None:
         plan = {k: case.plan[k] for k in ("takeoffs", "estimated_energy_j", "length_m")}
     sims = []
-    for s, code, d, _ in case.sims:
+    for s, code, d, err in case.sims:
         keys = ("outcome", "takeoffs", "collisions", "energy_j", "predicted_energy_j", "time_s")
-        sims.append({"seed": s, "code": code, **({k: d.get(k) for k in keys} if d else {})})
+        row: Doc = {"seed": s, "code": code, **({k: d.get(k) for k in keys} if d else {})}
+        if d is None:
+            row["stderr"] = _error_lines(err)[-3:]
+        sims.append(row)
     return {
         "seed": case.gen.seed,
         "kind": case.gen.kind,
         "decision": case.gen.verdict.decision,
         "why": case.gen.verdict.why,
         "plan_code": case.plan_code,
+        "plan_error": _error_lines(case.plan_err)[-3:] if case.plan_code else [],
         "plan": plan,
         "sims": sims,
         "failures": case.failures,

@@ -20,6 +20,7 @@ import pytest
 from bench.unseen_missions import Generated, generate
 from rollocli.autonomy.pipeline import estimate_mission
 from rollocli.config import load_mission, load_profile
+from rollocli.config.envelope import VehicleEnvelope
 from rollocli.errors import ConfigError
 from rollocli.planning import NoPathError
 
@@ -202,3 +203,30 @@ def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path:
         plans[yaw] = estimate_mission(load_mission(path), PROFILE)
     assert plans[180].turn_rad > plans[0].turn_rad + 3.0
     assert plans[180].energy_j > plans[0].energy_j
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "the planner treats beyond the world's edge as free: in an open world it rolls a gap "
+        "of 0.6 m between a box and the edge at 0.15 m from the edge (rollo sim: collision, "
+        "the vehicle leaves the world); the mission checks call the same goal not reachable "
+        "on the ground (planning/lattice.py / the map view's distance transform: no border)"
+    ),
+)
+def test_a_plan_keeps_the_vehicle_inside_an_open_world(tmp_path: Path) -> None:
+    path = tmp_path / "edge.yaml"
+    path.write_text(
+        "schema: rollo.mission/1\nname: box_near_the_edge\n"
+        "world:\n  x_m: [0, 8]\n  y_m: [0, 4]\n  height_m: 3.0\n"
+        "  boxes: [{center_m: [4, 1.7], size_m: [1, 3.4], height_m: 1.5}]\n"
+        "start: {x_m: 1, y_m: 2}\ngoals: [{x_m: 7, y_m: 2}]\n",
+        encoding="utf-8",
+    )
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    nodes = [n for leg in estimate_mission(mission, PROFILE).legs for n in leg.nodes]
+    radius = VehicleEnvelope.from_profile(PROFILE).radius_m
+    assert all(0.0 + radius <= x <= 8.0 - radius for x, *_ in nodes)
+    assert all(0.0 + radius <= y <= 4.0 - radius for _, y, *_ in nodes)
