@@ -156,11 +156,12 @@ def astar(
     plane = lattice.plane
     nb2 = lattice.nb + 2
     layers = lattice.layers
-    w: list[float] = lattice.weight.reshape(-1).tolist()
+    w, up_layer, up_j, down_j = lattice.search_lists()
     hplane: list[float] = lattice.heuristic_plane(goal_xy_m).reshape(-1).tolist()
-    up_layer: list[int] = lattice.takeoff_layer.reshape(-1).tolist()
-    up_j: list[float] = lattice.takeoff_j.reshape(-1).tolist()
-    down_j: list[float] = lattice.landing_j.reshape(-1).tolist()
+    # Flight nodes bound to the ground goals pay at least the cheapest landing on top.
+    landing = lattice.flight_heuristic_j(layer == 0 for layer in (g // plane for g in goals))
+    hflight = [h + landing for h in hplane] if landing else hplane
+    h_of = [hplane] + [hflight] * (layers - 1)
     s = lattice.spacing_m
     diag = s * math.sqrt(2.0)
     # Per layer: (id offset, half the edge's length × J/m), so cost = k × (2 + w_u + w_v).
@@ -197,14 +198,14 @@ def astar(
     g = [INF] * n_nodes
     parent = [-1] * n_nodes
     g[start] = 0.0
-    heap: list[tuple[float, int]] = [(hplane[start % plane], start)]
+    heap: list[tuple[float, int]] = [(h_of[start // plane][start % plane], start)]
     push = heapq.heappush
     pop = heapq.heappop
     expanded = 0
     found = -1
     # The heuristic aims at goal_xy, not at the goal nodes: a path costing at most max_cost
     # has f ≤ max_cost + h(its goal node) all along it.
-    f_bound = max_cost + max(hplane[g % plane] for g in goals) if goals else max_cost
+    f_bound = max_cost + max(h_of[g // plane][g % plane] for g in goals) if goals else max_cost
     # A node is closed by setting its weight to inf: the weight of a closed node is never read
     # again (nothing relaxes it), so one test skips both unusable and closed neighbours.
     last = layers - 1
@@ -222,6 +223,7 @@ def astar(
             break
         gu = g[u]
         layer, cell = divmod(u, plane)
+        hl = h_of[layer]
         two_wu = 2.0 + wu  # (2 + w_u) + w_v, in this order, as each edge's cost has it
         for du, k in moves[layer]:
             v = u + du
@@ -232,7 +234,7 @@ def astar(
             if ng < g[v]:
                 g[v] = ng
                 parent[v] = u
-                push(heap, (ng + hplane[cell + du], v))
+                push(heap, (ng + hl[cell + du], v))
         # Vertical edges: take-off, landing, climb, descent.
         top = up_layer[cell]
         if layer == 0:
@@ -243,15 +245,15 @@ def astar(
                     if ng < g[v]:
                         g[v] = ng
                         parent[v] = u
-                        push(heap, (ng + hplane[cell], v))
+                        push(heap, (ng + hflight[cell], v))
             continue
-        h = hplane[cell]
+        h = hl[cell]
         if layer == top and w[cell] != INF:
             ng = gu + down_j[cell]
             if ng < g[cell]:
                 g[cell] = ng
                 parent[cell] = u
-                push(heap, (ng + h, cell))
+                push(heap, (ng + hplane[cell], cell))
         if layer < last:
             v = u + plane
             wv = w[v]
@@ -528,9 +530,21 @@ def rolling_turn_rad(
 
 
 # ---------------------------------------------------------------------- following
+def _points_of(path: HybridPath) -> NDArray[np.float64]:
+    """The path's node positions, read-only, computed once per path (the follower asks twice
+    per 10 Hz cycle); recomputed should the node list grow."""
+    cached: tuple[int, NDArray[np.float64]] | None = path.__dict__.get("_points")
+    if cached is None or cached[0] != len(path.nodes):
+        pts = path.points_m()
+        pts.flags.writeable = False
+        cached = (len(path.nodes), pts)
+        object.__setattr__(path, "_points", cached)
+    return cached[1]
+
+
 def nearest_node_index(path: HybridPath, p_now: ArrayLike, from_index: int = 0) -> int:
     """Return the index of the path node nearest to ``p_now`` (3-D), at or after ``from_index``."""
-    pts = path.points_m()[from_index:]
+    pts = _points_of(path)[from_index:]
     if pts.shape[0] == 0:
         return max(len(path.nodes) - 1, 0)
     d = np.linalg.norm(pts - np.asarray(p_now, dtype=float).reshape(3), axis=1)
