@@ -177,7 +177,7 @@ def _goal_points(mission: Mission, profile: Profile) -> list[NDArray[np.float64]
 def _prior(mission: Mission) -> OccupancyMap | None:
     if not mission.known_map:
         return None
-    return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1)
+    return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1, walled=True)
 
 
 def flying_speed_m_s(mission: Mission) -> float:
@@ -241,7 +241,7 @@ def _mission_view(mission: Mission, profile: Profile, boxes_known: bool) -> MapV
     key = (envelope, boxes_known)
     if key not in cache:
         boxes = mission.boxes() if boxes_known else mission.prior_boxes()
-        grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1)
+        grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1, walled=True)
         cache[key] = MapView.build(
             grid,
             envelope.rolling_radius_m,

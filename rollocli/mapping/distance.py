@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt, minimum_filter1d
 from scipy.spatial import cKDTree
 
-from rollocli.mapping.occupancy import OccupancyMap
+from rollocli.mapping.occupancy import OccupancyMap, wall_distance_m
 from rollocli.mapping.support import SupportMap
 
 __all__ = ["MapView", "band_distance_m", "obstacle_distance_m", "surface_distance_m"]
@@ -29,9 +29,19 @@ def obstacle_distance_m(m: OccupancyMap) -> NDArray[np.float32]:
     Obstacles are the occupied voxels above the floor layer (the floor is support). The value is
     the centre-to-centre distance minus half a voxel, i.e. to the obstacle voxel's near face along
     an axis; 0 inside obstacles; inf everywhere when there is no obstacle. Unknown voxels count as
-    free (the planners add their own cost for unknown space).
+    free (the planners add their own cost for unknown space). A walled grid's sides
+    (:attr:`OccupancyMap.walls_m`) count as obstacles.
     """
-    return _edt(m.obstacle_mask(), m.resolution_m)
+    return _walled(_edt(m.obstacle_mask(), m.resolution_m), wall_distance_m(m))
+
+
+def _walled(d: NDArray[np.float32], walls: NDArray[np.float32] | None) -> NDArray[np.float32]:
+    """``d`` (nx, ny, nz), or (N,) at voxels given with ``walls`` already looked up there, no
+    farther than the world's side walls (the nearest of two obstacle sets is the nearer one)."""
+    if walls is None:
+        return d
+    w = walls[:, :, None] if d.ndim == 3 else walls
+    return np.minimum(d, w).astype(np.float32)
 
 
 def _edt(obstacle: NDArray[np.bool_], res: float) -> NDArray[np.float32]:
@@ -48,13 +58,15 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
     The value at voxel (i, j, k) is the horizontal distance from its centre to the nearest
     obstacle voxel (near face, as :func:`obstacle_distance_m`) among the layers within
     ``half_height_m`` of layer k (the voxels a cylinder of that half height centred there
-    overlaps): a cylinder of radius r fits there when the value is at least r. One 2-D distance
+    overlaps): a cylinder of radius r fits there when the value is at least r. A walled grid's
+    sides (:attr:`OccupancyMap.walls_m`) count as obstacles in every layer. One 2-D distance
     transform per layer that holds an obstacle (scipy's EDT; six times faster than one 3-D EDT
     with a vertical spacing that keeps the layers apart), then a running minimum over the band.
     """
     obstacle = m.obstacle_mask()
+    walls = wall_distance_m(m)
     if not obstacle.any():
-        return np.full(m.shape, np.inf, dtype=np.float32)
+        return _walled(np.full(m.shape, np.inf, dtype=np.float32), walls)
     res = m.resolution_m
     nz = m.shape[2]
     d = np.full(m.shape, np.inf, dtype=np.float32)
@@ -68,13 +80,17 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
             d[:, :, k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
         previous = int(k)
     # Layers a cylinder centred in layer k overlaps: |z_k' - z_k| < half_height + res/2.
+    # The walls are the same in every layer: the band's minimum of them is themselves.
     reach = max(0, math.ceil(half_height_m / res - 0.5 - 1e-9))
     if reach == 0 or nz == 1:
-        return d
+        return _walled(d, walls)
     size = 2 * reach + 1
-    return np.asarray(
-        minimum_filter1d(d, size=min(size, 2 * nz - 1), axis=2, mode="constant", cval=np.inf),
-        dtype=np.float32,
+    return _walled(
+        np.asarray(
+            minimum_filter1d(d, size=min(size, 2 * nz - 1), axis=2, mode="constant", cval=np.inf),
+            dtype=np.float32,
+        ),
+        walls,
     )
 
 
@@ -98,7 +114,8 @@ class MapView:
     @functools.cached_property
     def distance_m(self) -> NDArray[np.float32]:
         """(nx, ny, nz) :func:`obstacle_distance_m` of the grid (computed when first asked)."""
-        return _edt(self._obstacles, self.occupancy.resolution_m)
+        grid = _edt(self._obstacles, self.occupancy.resolution_m)
+        return _walled(grid, wall_distance_m(self.occupancy))
 
     @functools.cached_property
     def _obstacles(self) -> NDArray[np.bool_]:
@@ -147,8 +164,17 @@ class MapView:
         else:
             voxels = c.reshape(-1, 3)
             d = _surface_distance(self._obstacles, m.resolution_m, voxels, self._blocks)
+            walls = wall_distance_m(m)
+            if walls is not None:
+                d = _walled(d, walls[voxels[:, 0], voxels[:, 1]])
             d = d.reshape(c.shape[:-1])
-        return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
+        out = np.where(inside, d.astype(float), np.inf)
+        if m.walls_m is not None:  # beyond the world's side walls is inside them
+            x0, x1, y0, y1 = m.walls_m
+            p = np.asarray(p_world_m, dtype=float)
+            beyond = (p[..., 0] < x0) | (p[..., 0] > x1) | (p[..., 1] < y0) | (p[..., 1] > y1)
+            out = np.where(beyond, 0.0, out)
+        return np.asarray(out, dtype=float)
 
     @functools.cached_property
     def _blocks(self) -> list[_Surface]:
@@ -245,7 +271,9 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
     which the float32 result does not keep (``tests/mapping/test_obstacle_lookup.py`` checks a
     noisy course's whole grid, voxel for voxel).
     """
-    return _surface_distance(m.obstacle_mask(), m.resolution_m, voxels)
+    d = _surface_distance(m.obstacle_mask(), m.resolution_m, voxels)
+    walls = wall_distance_m(m)
+    return d if walls is None else _walled(d, walls[voxels[:, 0], voxels[:, 1]])
 
 
 def _surface_distance(

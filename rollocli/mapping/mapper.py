@@ -32,10 +32,16 @@ class Mapper:
         prior: OccupancyMap | None = None,
         local_size_m: tuple[float, float, float] = (5.0, 5.0, 3.0),
     ) -> None:
-        """Start from ``prior`` (copied) or from an unknown map over ``bounds``."""
+        """Start from ``prior`` (copied) or from an unknown map over ``bounds``.
+
+        ``bounds`` are the mission's world: its sides are walls for the planners (the map is
+        walled, :attr:`OccupancyMap.walls_m`), as they are for the mission checks.
+        """
         self.profile = profile
         self.resolution_m = resolution_m
-        self.global_map = prior.copy() if prior is not None else OccupancyMap(bounds, resolution_m)
+        self.global_map = (
+            prior.copy() if prior is not None else OccupancyMap(bounds, resolution_m, walled=True)
+        )
         self.local_size_m = local_size_m
         self.local_map: LocalMap | None = None
 

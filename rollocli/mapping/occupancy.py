@@ -38,6 +38,7 @@ __all__ = [
     "Bounds",
     "OccupancyMap",
     "logodds",
+    "wall_distance_m",
 ]
 
 Bounds = tuple[tuple[float, float, float], tuple[float, float, float]]
@@ -74,10 +75,15 @@ class OccupancyMap:
         resolution_m: float = 0.1,
         floor_z_m: float = 0.0,
         floor_band_m: float = 0.05,
+        *,
+        walled: bool = False,
     ) -> None:
         """Make an unknown map over ``bounds`` = ((xmin, ymin, zmin), (xmax, ymax, zmax)).
 
         The z range always starts one layer below the floor; ``zmin`` below the floor is ignored.
+        ``walled``: the bounds' x/y sides are walls (a mission's world: the vehicle must stay
+        inside it, and the mission checks measure clearance to them), see :attr:`walls_m`; a
+        window of a larger world (the local map) is not walled.
         """
         (xmin, ymin, _), (xmax, ymax, zmax) = bounds
         if resolution_m <= 0:
@@ -87,6 +93,12 @@ class OccupancyMap:
         self.floor_z_m = float(floor_z_m)
         self.floor_band_m = float(floor_band_m)
         self.origin_m = np.array([xmin, ymin, floor_z_m - resolution_m], dtype=float)
+        #: (xmin, xmax, ymin, ymax) of the world's side walls, or None: beyond these lines is
+        #: solid for every distance the planners read (:func:`wall_distance_m`), so that a map of
+        #: an open world does not let a plan put the vehicle's cylinder outside it.
+        self.walls_m: tuple[float, float, float, float] | None = (
+            (float(xmin), float(xmax), float(ymin), float(ymax)) if walled else None
+        )
         extent = np.array([xmax - xmin, ymax - ymin, zmax - self.origin_m[2]])
         shape = np.maximum(np.ceil(extent / resolution_m - 1e-9).astype(int), 1)
         self.shape: tuple[int, int, int] = (int(shape[0]), int(shape[1]), int(shape[2]))
@@ -460,14 +472,18 @@ class OccupancyMap:
         bounds: Bounds,
         resolution_m: float = 0.1,
         floor_z_m: float = 0.0,
+        *,
+        walled: bool = False,
     ) -> OccupancyMap:
         """Rasterise a known world into a map: boxes occupied (L_max), the rest free (L_min).
+
+        ``walled``: the bounds' x/y sides are walls (see :attr:`walls_m`).
 
         A voxel is occupied when it overlaps a box (strict overlap of the voxel's cube with the
         box, tested at the voxel centre against the box grown by half a voxel), so a 5 cm wall
         still shows up and a wall whose faces lie on voxel boundaries is not thickened.
         """
-        m = cls(bounds, resolution_m, floor_z_m)
+        m = cls(bounds, resolution_m, floor_z_m, walled=walled)
         m.logodds.fill(L_MIN)
         m.observed.fill(True)
         m.logodds[:, :, 0] = L_MAX
@@ -515,6 +531,7 @@ class OccupancyMap:
         other.floor_z_m = self.floor_z_m
         other.floor_band_m = self.floor_band_m
         other.origin_m = self.origin_m.copy()
+        other.walls_m = self.walls_m
         other.shape = self.shape
         other.logodds = self.logodds.copy()
         other.observed = self.observed.copy()
@@ -522,6 +539,26 @@ class OccupancyMap:
         other._ids = np.zeros(self.size, dtype=np.int32)
         other.last_update = None
         return other
+
+
+def wall_distance_m(m: OccupancyMap) -> NDArray[np.float32] | None:
+    """Horizontal distance (nx, ny) from each column's centre to the world's side walls, or None.
+
+    None when ``m`` has no walls (:attr:`OccupancyMap.walls_m`). The value is what an obstacle
+    voxel just beyond the wall line would give (its near face is the line), 0 for a column whose
+    centre lies beyond it (the last partial column of a grid whose extent is not a whole number
+    of voxels), so a distance transform of the obstacles and this, minimum of the two, is the
+    transform of a world walled at its bounds.
+    """
+    if m.walls_m is None:
+        return None
+    x0, x1, y0, y1 = m.walls_m
+    res = m.resolution_m
+    xs = m.origin_m[0] + (np.arange(m.shape[0]) + 0.5) * res
+    ys = m.origin_m[1] + (np.arange(m.shape[1]) + 0.5) * res
+    dx = np.minimum(xs - x0, x1 - xs)[:, None]
+    dy = np.minimum(ys - y0, y1 - ys)[None, :]
+    return np.maximum(np.minimum(dx, dy), 0.0).astype(np.float32)
 
 
 def _where(mask: NDArray[np.bool_]) -> NDArray[np.intp]:

@@ -11,7 +11,8 @@ from its surface to the next occupied voxel above is less than the rolling vehic
 rolling obstacle distance is the 2-D Euclidean distance transform to the nearest edge or low column;
 a column is rollable when that distance is at least the rolling half-width. So the floor under the
 wheels never counts as an obstacle, a wall or a 0.4 m box does, and rolling off a platform's rim is
-as forbidden as rolling into a wall.
+as forbidden as rolling into a wall. A walled grid's sides (a mission's world,
+:attr:`OccupancyMap.walls_m`) are edges as well.
 
 Unknown columns (no observed voxel above the floor) count as the flat floor with open headroom:
 optimistic, so planners may cross unknown space (at a cost they state).
@@ -25,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt, minimum_filter
 
-from rollocli.mapping.occupancy import OccupancyMap
+from rollocli.mapping.occupancy import OccupancyMap, wall_distance_m
 
 __all__ = ["SupportMap"]
 
@@ -96,6 +97,9 @@ class SupportMap:
             dist = np.where(blocked, 0.0, np.maximum(dist - 0.5 * res, 0.0))
         else:
             dist = np.full(height.shape, np.inf)
+        walls = wall_distance_m(m)
+        if walls is not None:  # a walled world: its sides are edges too
+            dist = np.minimum(dist, walls.astype(float))
         known = np.asarray(m.observed[:, :, 1:].any(axis=2), dtype=bool)
         return cls(
             origin_m=m.origin_m[:2].copy(),

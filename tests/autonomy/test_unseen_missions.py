@@ -197,16 +197,8 @@ def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path:
     assert plans[180].energy_j > plans[0].energy_j
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "the planner treats beyond the world's edge as free: in an open world it rolls a gap "
-        "of 0.6 m between a box and the edge at 0.15 m from the edge (rollo sim: collision, "
-        "the vehicle leaves the world); the mission checks call the same goal not reachable "
-        "on the ground (planning/lattice.py / the map view's distance transform: no border)"
-    ),
-)
+# Fixed by h8-border (mapping: a mission's map is walled at its x/y bounds, OccupancyMap.walls_m):
+# the 0.6 m gap between the box and the edge is too narrow, the plan flies over the box.
 def test_a_plan_keeps_the_vehicle_inside_an_open_world(tmp_path: Path) -> None:
     path = tmp_path / "edge.yaml"
     path.write_text(

@@ -131,3 +131,51 @@ def test_support_height_is_the_run_of_occupied_voxels_from_the_floor() -> None:
     assert np.array_equal(support.height_m, m.origin_m[2] + run * m.resolution_m)
     assert (run[:4] == m.shape[2]).all()
     assert (run[4:] < m.shape[2]).any()
+
+
+def test_a_walled_map_measures_every_clearance_to_the_world_s_sides() -> None:
+    # An open 4.05 x 4 m world (not a whole number of voxels in x) with one box: every distance
+    # the planners read is at most the centre's distance to the nearest side, the box's as before.
+    bounds = ((0.0, 0.0, 0.0), (4.05, 4.0, 2.0))
+    box = Box((3.0, 2.0, 0.5), (0.4, 0.4, 1.0))
+    open_map = OccupancyMap.from_boxes([box], bounds, 0.1)
+    walled = OccupancyMap.from_boxes([box], bounds, 0.1, walled=True)
+    assert open_map.walls_m is None
+    assert walled.walls_m == (0.0, 4.05, 0.0, 4.0)
+    assert walled.copy().walls_m == walled.walls_m
+    xs = walled.origin_m[0] + (np.arange(walled.shape[0]) + 0.5) * 0.1
+    ys = walled.origin_m[1] + (np.arange(walled.shape[1]) + 0.5) * 0.1
+    edge = np.maximum(
+        np.minimum(np.minimum(xs, 4.05 - xs)[:, None], np.minimum(ys, 4.0 - ys)[None, :]), 0.0
+    )
+    for a, b in (
+        (
+            SupportMap.from_occupancy(open_map, R_ROLL, H_ROLL).distance_m,
+            SupportMap.from_occupancy(walled, R_ROLL, H_ROLL).distance_m,
+        ),
+        (obstacle_distance_m(open_map)[:, :, 3], obstacle_distance_m(walled)[:, :, 3]),
+        (
+            MapView.build(open_map, R_ROLL, H_ROLL).flight_distance_m[:, :, 12],
+            MapView.build(walled, R_ROLL, H_ROLL).flight_distance_m[:, :, 12],
+        ),
+    ):
+        assert_allclose(b, np.minimum(a, edge), atol=1e-6)
+    assert float(np.max(edge)) == pytest.approx(1.95)
+    assert not SupportMap.from_occupancy(walled, R_ROLL, H_ROLL).rollable_at([0.3, 0.5])
+    assert SupportMap.from_occupancy(open_map, R_ROLL, H_ROLL).rollable_at([0.3, 0.5])
+    # The point look-up (k-d tree) agrees with the grid, and beyond a side is inside the wall.
+    view = MapView.build(walled, R_ROLL, H_ROLL)
+    pts = np.array([[0.32, 1.0, 0.3], [1.0, 3.9, 1.2], [2.6, 2.0, 0.5], [-0.2, 1.0, 0.3]])
+    near = view.distance_at(pts)
+    assert near[:3] == pytest.approx(
+        obstacle_distance_m(walled)[tuple(walled.index_of(pts[:3]).T)], abs=1e-6
+    )
+    assert near[0] == pytest.approx(0.35, abs=1e-6)  # its voxel's centre, 0.35 m from x = 0
+    assert near[3] == 0.0
+    assert np.isinf(MapView.build(open_map, R_ROLL, H_ROLL).distance_at(pts[3]))
+
+
+def test_a_mapper_s_own_map_is_walled_and_its_local_window_is_not() -> None:
+    mapper = Mapper(BOUNDS, load_profile())
+    assert mapper.global_map.walls_m == (0.0, 4.0, 0.0, 4.0)
+    assert LocalMap((2.0, 2.0, 0.0)).walls_m is None
