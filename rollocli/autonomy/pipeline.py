@@ -297,6 +297,14 @@ class MissionEstimate:
     turn_rad: float
     rolling: tuple[RollingSpeedPlan, ...] = ()
 
+    @property
+    def takeoffs(self) -> int:
+        """Take-offs the plan flies: the legs' mode changes, plus one when the first leg starts
+        in the air (fly-only: the vehicle starts on the ground and takes off there), as the
+        sim counts them (simulation/mission.py)."""
+        first = self.legs[0].nodes[0][3] if self.legs and self.legs[0].nodes else Mode.ROLLING
+        return sum(leg.takeoffs for leg in self.legs) + int(first is Mode.FLYING)
+
     def to_json(self) -> dict[str, object]:
         """The ``rollo plan --json`` document."""
         nodes = [n for leg in self.legs for n in leg.nodes]
@@ -304,7 +312,7 @@ class MissionEstimate:
             "length_m": sum(leg.length_m for leg in self.legs),
             "rolling_distance_m": sum(leg.rolling_distance_m for leg in self.legs),
             "flying_distance_m": sum(leg.flying_distance_m for leg in self.legs),
-            "takeoffs": sum(leg.takeoffs for leg in self.legs),
+            "takeoffs": self.takeoffs,
             "estimated_energy_j": self.energy_j,
             "estimated_time_s": self.time_s,
             "turn_on_spot_rad": self.turn_rad,

@@ -252,7 +252,9 @@ def run_mission(
     end_s, total_j = session.scheduler.time_s, float(session.plant.energy_j())
     per_mode = _stats(trace, session.trace.mode, end_s, total_j, session.controller.mode.value)
     modes = session.trace.mode
-    takeoffs = sum(1 for a, b in itertools.pairwise(modes) if b == "taking_off" and a != b)
+    # Every take-off the run flew, the one it starts with too (a fly-only run's first mode is
+    # taking_off: counting only changes into it reported 0 for a run that took off once).
+    takeoffs = sum(1 for m, _ in itertools.groupby(modes) if m == "taking_off")
     return MissionResult(
         outcome=autonomy.outcome,
         time_s=end_s,

@@ -69,6 +69,25 @@ def test_plan_test_course_hops_the_three_obstacles() -> None:
     assert 15.0 < float(clear["length_m"]) < 24.0
 
 
+def test_a_fly_only_plan_and_its_run_both_count_the_take_off_they_start_with(
+    tmp_path: Path,
+) -> None:
+    # A fly-only mission starts on the ground and takes off there: one take-off, in the plan
+    # (whose path starts in the air) and in the run (whose first mode is taking_off).
+    path = _mission(tmp_path, mobility="fly-only")
+    plan = _plan(str(path))
+    assert {p[3] for p in plan["path"]} == {"flying"}
+    assert plan["takeoffs"] == 1
+    result = CliRunner().invoke(
+        cli, ["sim", str(path), "--out", str(tmp_path / "fly.mcap"), "--json"]
+    )
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    assert doc["outcome"] == "goal_reached"
+    assert doc["per_mode"]["rolling"]["distance_m"] < 0.05
+    assert doc["takeoffs"] == plan["takeoffs"]
+
+
 def test_plan_roll_only_with_obstacles_has_no_path() -> None:
     result = CliRunner().invoke(
         cli, ["plan", "test_course", "--mobility", "roll-only", "--out", "/dev/null"]
