@@ -230,3 +230,23 @@ def test_a_plan_keeps_the_vehicle_inside_an_open_world(tmp_path: Path) -> None:
     radius = VehicleEnvelope.from_profile(PROFILE).radius_m
     assert all(0.0 + radius <= x <= 8.0 - radius for x, *_ in nodes)
     assert all(0.0 + radius <= y <= 4.0 - radius for _, y, *_ in nodes)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "generated seed 51 (a 0.59 m wall under a 1.2 m ceiling): the plan flies over it at "
+        "0.95 m, 0.025 m of cylinder below the ceiling (no vertical buffer); the climb after "
+        "the take-off is still at 0.9 m/s at 0.95 m and hits the ceiling (sim seeds 0 and 1)"
+    ),
+)
+def test_the_sim_flies_a_low_gap_under_a_ceiling_without_hitting_it(tmp_path: Path) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    mission = load_mission(_generated(51).write(tmp_path))
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=0)
+    assert result.collisions == 0
+    assert result.outcome.value == "goal_reached"
