@@ -558,7 +558,7 @@ def wall_distance_m(m: OccupancyMap) -> NDArray[np.float32] | None:
     ys = m.origin_m[1] + (np.arange(m.shape[1]) + 0.5) * res
     dx = np.minimum(xs - x0, x1 - xs)[:, None]
     dy = np.minimum(ys - y0, y1 - ys)[None, :]
-    return np.maximum(np.minimum(dx, dy), 0.0).astype(np.float32)
+    return np.asarray(np.maximum(np.minimum(dx, dy), 0.0), dtype=np.float32)
 
 
 def _where(mask: NDArray[np.bool_]) -> NDArray[np.intp]:
