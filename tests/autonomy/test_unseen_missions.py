@@ -20,6 +20,7 @@ import pytest
 from bench.unseen_missions import Generated, generate
 from rollocli.autonomy.pipeline import estimate_mission
 from rollocli.config import load_mission, load_profile
+from rollocli.config.envelope import VehicleEnvelope
 from rollocli.errors import ConfigError
 from rollocli.planning import NoPathError
 
@@ -167,16 +168,8 @@ def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
     assert result.takeoffs >= 1
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "the plan ignores the start heading: open_floor facing away from the goal is planned "
-        "at the same 973 J with 0 rad of turns; the run spends 1895 J (+95 %) turning round "
-        "(autonomy/pipeline.py estimate_mission / planning/speed.py rolling_speed_plan start "
-        "from the first segment's heading, not mission.start_yaw_rad)"
-    ),
-)
+# Fixed by h2-energy (planning/speed.py rolling_speed_plan start_heading_rad): the plan turns
+# on the spot from the mission's start heading.
 def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path: Path) -> None:
     text = (ROOT / "missions" / "open_floor.yaml").read_text(encoding="utf-8")
     assert "yaw_deg: 0.0}" in text
@@ -187,3 +180,42 @@ def test_a_start_facing_away_from_the_route_costs_its_turn_in_the_plan(tmp_path:
         plans[yaw] = estimate_mission(load_mission(path), PROFILE)
     assert plans[180].turn_rad > plans[0].turn_rad + 3.0
     assert plans[180].energy_j > plans[0].energy_j
+
+
+# Fixed by h8-border (mapping: a mission's map is walled at its x/y bounds, OccupancyMap.walls_m):
+# the 0.6 m gap between the box and the edge is too narrow, the plan flies over the box.
+def test_a_plan_keeps_the_vehicle_inside_an_open_world(tmp_path: Path) -> None:
+    path = tmp_path / "edge.yaml"
+    path.write_text(
+        "schema: rollo.mission/1\nname: box_near_the_edge\n"
+        "world:\n  x_m: [0, 8]\n  y_m: [0, 4]\n  height_m: 3.0\n"
+        "  boxes: [{center_m: [4, 1.7], size_m: [1, 3.4], height_m: 1.5}]\n"
+        "start: {x_m: 1, y_m: 2}\ngoals: [{x_m: 7, y_m: 2}]\n",
+        encoding="utf-8",
+    )
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    nodes = [n for leg in estimate_mission(mission, PROFILE).legs for n in leg.nodes]
+    radius = VehicleEnvelope.from_profile(PROFILE).radius_m
+    assert all(0.0 + radius <= x <= 8.0 - radius for x, *_ in nodes)
+    assert all(0.0 + radius <= y <= 4.0 - radius for _, y, *_ in nodes)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason=(
+        "generated seed 51 (a 0.59 m wall under a 1.2 m ceiling): the plan flies over it at "
+        "0.95 m, 0.025 m of cylinder below the ceiling (no vertical buffer); the climb after "
+        "the take-off is still at 0.9 m/s at 0.95 m and hits the ceiling (sim seeds 0 and 1)"
+    ),
+)
+def test_the_sim_flies_a_low_gap_under_a_ceiling_without_hitting_it(tmp_path: Path) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    mission = load_mission(_generated(51).write(tmp_path))
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=0)
+    assert result.collisions == 0
+    assert result.outcome.value == "goal_reached"
