@@ -778,17 +778,23 @@ class Autonomy:
         return LocalGoal(np.array([lg.point_m[0], lg.point_m[1], top]), lg.mode, True)
 
     def _flight_stop_m(self, p: NDArray[np.float64]) -> float | None:
-        """Horizontal distance along the path to where the flight stops (its last flying node:
-        a landing spot or the goal), or None when that is out of the path."""
+        """Distance along the path to where the flight stops (its last flying node: a landing
+        spot or the goal), or None when that is out of the path.
+
+        In 3-D: the path climbs and descends in place (the lattice's vertical edges, flown by
+        the local planner's climb and descent in place), and a descent to a landing spot right
+        below the vehicle is still a way to go, not a stop to brake into (measured on the
+        plane, it braked against the descent and the vehicle rose over a 1.5 m wall's far side).
+        """
         path = self.progress.path
         if path is None or not path.nodes:
             return None
         i = self.progress.path_index
-        xy = [p[:2]]
+        xy = [p[:3]]
         for n in path.nodes[i:]:
             if n[3] is not Mode.FLYING:
                 break
-            xy.append(np.array(n[:2]))
+            xy.append(np.array(n[:3]))
         if len(xy) < 2:
             return None
         pts = np.array(xy, dtype=float)
@@ -797,7 +803,7 @@ class Autonomy:
         if len(ahead) > 1 and float(np.dot(ahead[1] - ahead[0], ahead[0] - pts[0])) < 0.0:
             ahead = ahead[1:]  # the nearest node is behind the vehicle
         legs = np.diff(np.vstack([pts[:1], ahead]), axis=0)
-        return float(np.sum(np.hypot(legs[:, 0], legs[:, 1])))
+        return float(np.sum(np.linalg.norm(legs, axis=1)))
 
     def _through_waypoint(self, view: MapView, path: HybridPath) -> HybridPath:
         """The path on through the goal to the next one, when the goal is a rolling waypoint.

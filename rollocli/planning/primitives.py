@@ -8,6 +8,15 @@ velocity to the end point, arriving at the nominal speed along the radial direct
 acceleration, jerk and snap at both ends; a "stop" primitive ending at rest where the vehicle is
 is always added, so a vehicle boxed in by near-collisions can still brake.
 
+Flying, the set also holds a climb and a descent in place (straight up and straight down, ending
+at the nominal speed): a quadrotor can change height without moving, and the global path does so
+wherever it hops something tall (the lattice's climb edges are vertical, priced as hover power
+over the climb time, which is what a climb in place spends). Without them the steepest primitive
+is the top elevation (30°): in front of a wall the path climbs at, every forward primitive ends in
+the wall, the stop primitive wins and the vehicle hovers there until the time-out. The goal cost
+alone picks them, only when the local goal lies more than halfway between the top elevation and
+the vertical (60° with 30°), i.e. where the path climbs steeper than the arcs can.
+
 Scoring at ``query_points`` times along each primitive (the start excluded), with d the distance to
 the nearest obstacle point (cKDTree over the latest point cloud plus the local map's occupied
 voxels near the vehicle):
@@ -89,6 +98,8 @@ class LocalPlannerOptions:
         setpoint_ahead_s: the set-point is taken this long after the primitive's start.
         max_step_m: step height the wheels climb; lower points are support when rolling.
         include_stop: add the primitive that brakes to rest where the vehicle is.
+        climb_in_place: add a straight-up and a straight-down flying primitive (see the module
+            docstring: the global path's climbs are vertical, the arcs' at most 30°).
         margin_m: added to the vehicle's radius (0 by default: in the paper's 1.2 m corridors
             the 0.39 m radius leaves 0.21 m each side, and the mapped wall faces come up to half
             a voxel nearer; 0.05 m closes them).
@@ -107,6 +118,7 @@ class LocalPlannerOptions:
     max_step_m: float = 0.1
     include_stop: bool = True
     margin_m: float = 0.0
+    climb_in_place: bool = True
 
 
 @dataclass(frozen=True)
@@ -280,6 +292,9 @@ class LocalPlanner:
         self._dirs_flying = np.stack(
             [np.cos(E) * np.cos(A), np.cos(E) * np.sin(A), np.sin(E)], axis=-1
         ).reshape(-1, 3)
+        if o.climb_in_place:
+            # Once each: at ±90° every azimuth is the same primitive.
+            self._dirs_flying = np.vstack([self._dirs_flying, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
 
     def radius_m(self, mode: Mode) -> float:
         """Collision radius of the vehicle in a mode."""
@@ -324,10 +339,11 @@ class LocalPlanner:
             max_z = p[2] + self.envelope.wheel_radius_m + self.options.max_step_m
         else:
             # Flying: only points within the envelope's height band of some query point can
-            # count (the primitives climb or sink at most horizon × sin(top elevation)).
-            reach = self.options.horizon_m * math.sin(
-                math.radians(max(abs(e) for e in self.options.elevations_deg))
-            )
+            # count (the primitives climb or sink at most horizon × sin(top elevation), the
+            # climb in place the whole horizon).
+            top_deg = 90.0 if self.options.climb_in_place else 0.0
+            top_deg = max([top_deg, *(abs(e) for e in self.options.elevations_deg)])
+            reach = self.options.horizon_m * math.sin(math.radians(top_deg))
             band = (
                 reach + self.half_height_m() + max(self.options.buffer_m - self.radius_m(mode), 0.0)
             )
@@ -371,6 +387,8 @@ class LocalPlanner:
         v1 = speed * dirs
         T = np.full(dirs.shape[0], horizon / speed)
         yaw_end = np.arctan2(dirs[:, 1], dirs[:, 0])
+        # A climb or descent in place keeps the heading it has.
+        yaw_end = np.where(np.hypot(dirs[:, 0], dirs[:, 1]) < 1e-9, yaw_rad, yaw_end)
         if o.include_stop:
             ends = np.vstack([ends, p])
             v1 = np.vstack([v1, np.zeros(3)])

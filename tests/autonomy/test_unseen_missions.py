@@ -151,16 +151,9 @@ def test_a_corridor_the_checks_accept_is_one_the_planner_can_roll(tmp_path: Path
     assert sum(leg.takeoffs for leg in estimate.legs) == 0
 
 
+# Fixed by h7-climb (planning/primitives.py climb_in_place; pipeline.py _flight_stop_m in 3-D):
+# the global plan climbs vertically in front of the wall, and the primitives now can too.
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "a hop over a 1.5 m wall stalls: it takes off 0.8 m before the wall and hovers at "
-        "~0.5 m (the global plan climbs vertically there, the flying primitives climb at most "
-        "30°: planning/primitives.py elevations_deg, planning/global_planner.py climb edges)"
-    ),
-)
 def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
     from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
 
@@ -181,6 +174,11 @@ def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
     assert result.outcome.value == "goal_reached"
     assert result.collisions == 0
     assert result.takeoffs >= 1
+    # The descent in place on the far side is flown, not braked against: braking on the
+    # horizontal distance to the landing spot (none left above it), the vehicle rose to 2.3 m
+    # and spent 16.8 kJ on a 5.7 kJ plan.
+    assert result.predicted_energy_j is not None
+    assert result.energy_j < 1.3 * result.predicted_energy_j
 
 
 # Fixed by h2-energy (planning/speed.py rolling_speed_plan start_heading_rad): the plan turns

@@ -42,8 +42,9 @@ def test_primitive_counts_and_end_points(planner: LocalPlanner) -> None:
     assert_allclose(r_roll, 1.0, atol=1e-12)
     assert_allclose(roll.p1[:, 2], P_ROLL[2])  # horizontal plane
     assert_allclose(roll.p1[-1], P_ROLL)  # the stop primitive
-    elevations = np.degrees(np.arcsin((fly.p1[:-1, 2] - P_FLY[2]) / 1.0))
-    assert_allclose(sorted(set(np.round(elevations, 6))), [-30, -15, 0, 15, 30], atol=1e-6)
+    elevations = np.degrees(np.arcsin(np.clip((fly.p1[:-1, 2] - P_FLY[2]) / 1.0, -1, 1)))
+    assert_allclose(sorted(set(np.round(elevations, 6))), [-90, -30, -15, 0, 15, 30, 90], atol=1e-6)
+    assert np.count_nonzero(np.abs(elevations) > 89.0) == 2  # one climb, one descent in place
     # ±135° about the heading (here the velocity, +x).
     azimuths = np.degrees(np.arctan2(roll.p1[:-1, 1] - 4.0, roll.p1[:-1, 0] - 5.0))
     assert_allclose([azimuths.min(), azimuths.max()], [-135.0, 135.0], atol=1e-9)
@@ -231,3 +232,40 @@ def test_local_map_voxels_add_what_the_cloud_misses(planner: LocalPlanner) -> No
     merged = planner.obstacles(point, local, P_ROLL, Mode.ROLLING)
     assert merged.points_m.shape[0] == obstacles.points_m.shape[0]
     assert np.any(np.all(np.isclose(merged.points_m, point), axis=1))
+
+
+def test_a_climb_steeper_than_the_arcs_is_flown_in_place(planner: LocalPlanner) -> None:
+    # A wall 0.8 m ahead, up to 1 m above the vehicle, and the global path's next node straight
+    # up (the lattice climbs vertically): every forward arc ends in the wall; the climb in place
+    # is free and nearest the goal, so it wins over the stop primitive (which used to win, and
+    # the vehicle hovered there until the time-out).
+    ys, zs = np.meshgrid(np.arange(-1.5, 1.51, 0.05), np.arange(0.0, 2.01, 0.05))
+    wall = np.stack([np.full(ys.size, P_FLY[0] + 0.8), P_FLY[1] + ys.ravel(), zs.ravel()], axis=1)
+    goal = P_FLY + np.array([0.0, 0.0, 1.2])
+    obstacles = planner.obstacles(wall, None, P_FLY, Mode.FLYING)
+    result = planner.select(P_FLY, np.zeros(3), 0.0, Mode.FLYING, goal, obstacles=obstacles)
+    assert_allclose(result.trajectories.p1[result.best], P_FLY + np.array([0.0, 0.0, 1.0]))
+    assert result.collision_cost[result.best] == 0.0
+    assert result.setpoint.v_world_m_s[2] > 0.0
+    assert abs(result.setpoint.yaw_rad) < 1e-9  # the heading is kept
+    # Without it the best the arcs can do turns away from the wall, nowhere nearer the goal.
+    arcs_only = LocalPlanner(PROFILE, LocalPlannerOptions(climb_in_place=False))
+    stuck = arcs_only.select(
+        P_FLY,
+        np.zeros(3),
+        0.0,
+        Mode.FLYING,
+        goal,
+        obstacles=arcs_only.obstacles(wall, None, P_FLY, Mode.FLYING),
+    )
+    assert stuck.goal_cost[stuck.best] > result.goal_cost[result.best] + 5.0
+
+
+def test_a_goal_ahead_is_not_climbed_to_in_place(planner: LocalPlanner) -> None:
+    # 45° up and ahead in the open: an arc (30°) is nearer than the vertical and wins.
+    goal = P_FLY + np.array([1.0, 0.0, 1.0])
+    result = planner.select(
+        P_FLY, np.zeros(3), 0.0, Mode.FLYING, goal, obstacles=ObstaclePoints.build(np.empty((0, 3)))
+    )
+    end = result.trajectories.p1[result.best] - P_FLY
+    assert end[0] > 0.8
