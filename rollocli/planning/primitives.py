@@ -11,7 +11,9 @@ is always added, so a vehicle boxed in by near-collisions can still brake.
 Flying, the set also holds a climb and a descent in place (straight up and straight down, ending
 at the nominal speed): a quadrotor can change height without moving, and the global path does so
 wherever it hops something tall (the lattice's climb edges are vertical, priced as hover power
-over the climb time, which is what a climb in place spends). Without them the steepest primitive
+over the climb time, which is what a climb in place spends; ``EnergyModel.climb_j`` still takes
+the arcs' 30° rate for it, half the flying speed, so a long climb in place runs cheaper than its
+plan). Without them the steepest primitive
 is the top elevation (30°): in front of a wall the path climbs at, every forward primitive ends in
 the wall, the stop primitive wins and the vehicle hovers there until the time-out. The goal cost
 alone picks them, only when the local goal lies more than halfway between the top elevation and
