@@ -781,20 +781,25 @@ class Autonomy:
         """Distance along the path to where the flight stops (its last flying node: a landing
         spot or the goal), or None when that is out of the path.
 
-        In 3-D: the path climbs and descends in place (the lattice's vertical edges, flown by
-        the local planner's climb and descent in place), and a descent to a landing spot right
-        below the vehicle is still a way to go, not a stop to brake into (measured on the
-        plane, it braked against the descent and the vehicle rose over a 1.5 m wall's far side).
+        Horizontal, so the flight brakes into the spot's x-y, with one exception: over the spot
+        (within ``landing_distance_m``) the way left is the descent in place down to the last
+        flying node, so the vertical distance to it. Measured on the plane only, there was no
+        way left there: the flight braked against the descent (the local planner's descent in
+        place), and the vehicle rose over a 1.5 m wall's far side and crept down for 12 s. (The
+        3-D length along the path instead carried the hop 0.7 m past its landing spot: it does
+        not brake at the corner where the path turns from level to straight down.)
         """
         path = self.progress.path
         if path is None or not path.nodes:
             return None
         i = self.progress.path_index
-        xy = [p[:3]]
+        xy = [p[:2]]
+        last_z = math.nan
         for n in path.nodes[i:]:
             if n[3] is not Mode.FLYING:
                 break
-            xy.append(np.array(n[:3]))
+            xy.append(np.array(n[:2]))
+            last_z = float(n[2])
         if len(xy) < 2:
             return None
         pts = np.array(xy, dtype=float)
@@ -803,7 +808,10 @@ class Autonomy:
         if len(ahead) > 1 and float(np.dot(ahead[1] - ahead[0], ahead[0] - pts[0])) < 0.0:
             ahead = ahead[1:]  # the nearest node is behind the vehicle
         legs = np.diff(np.vstack([pts[:1], ahead]), axis=0)
-        return float(np.sum(np.linalg.norm(legs, axis=1)))
+        flat = float(np.sum(np.hypot(legs[:, 0], legs[:, 1])))
+        if flat <= self.options.landing_distance_m:
+            return max(flat, abs(float(p[2]) - last_z))
+        return flat
 
     def _through_waypoint(self, view: MapView, path: HybridPath) -> HybridPath:
         """The path on through the goal to the next one, when the goal is a rolling waypoint.

@@ -151,7 +151,8 @@ def test_a_corridor_the_checks_accept_is_one_the_planner_can_roll(tmp_path: Path
     assert sum(leg.takeoffs for leg in estimate.legs) == 0
 
 
-# Fixed by h7-climb (planning/primitives.py climb_in_place; pipeline.py _flight_stop_m in 3-D):
+# Fixed by h7-climb (planning/primitives.py climb_in_place; pipeline.py _flight_stop_m over the
+# landing spot):
 # the global plan climbs vertically in front of the wall, and the primitives now can too.
 @pytest.mark.slow
 def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
@@ -176,7 +177,7 @@ def test_the_sim_hops_a_wall_it_cannot_roll_round(tmp_path: Path) -> None:
     assert result.takeoffs >= 1
     # The descent in place on the far side is flown, not braked against: braking on the
     # horizontal distance to the landing spot (none left above it), the vehicle rose to 2.3 m
-    # and spent 16.8 kJ on a 5.7 kJ plan.
+    # and spent 16.8 kJ on a 5.7 kJ plan (6.8 kJ now).
     assert result.predicted_energy_j is not None
     assert result.energy_j < 1.3 * result.predicted_energy_j
 
