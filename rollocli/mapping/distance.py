@@ -164,9 +164,7 @@ class MapView:
         else:
             voxels = c.reshape(-1, 3)
             d = _surface_distance(self._obstacles, m.resolution_m, voxels, self._blocks)
-            walls = wall_distance_m(m)
-            if walls is not None:
-                d = _walled(d, walls[voxels[:, 0], voxels[:, 1]])
+            d = _walled(d, _wall_distance_at(m, voxels))
             d = d.reshape(c.shape[:-1])
         out = np.where(inside, d.astype(float), np.inf)
         if m.walls_m is not None:  # beyond the world's side walls is inside them
@@ -271,9 +269,21 @@ def surface_distance_m(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.
     which the float32 result does not keep (``tests/mapping/test_obstacle_lookup.py`` checks a
     noisy course's whole grid, voxel for voxel).
     """
-    d = _surface_distance(m.obstacle_mask(), m.resolution_m, voxels)
-    walls = wall_distance_m(m)
-    return d if walls is None else _walled(d, walls[voxels[:, 0], voxels[:, 1]])
+    return _walled(
+        _surface_distance(m.obstacle_mask(), m.resolution_m, voxels), _wall_distance_at(m, voxels)
+    )
+
+
+def _wall_distance_at(m: OccupancyMap, voxels: NDArray[np.intp]) -> NDArray[np.float32] | None:
+    """:func:`~rollocli.mapping.occupancy.wall_distance_m` at (N, 3) voxel indices only (the
+    follower asks about a few points ten times a second: not the whole grid's columns)."""
+    if m.walls_m is None:
+        return None
+    x0, x1, y0, y1 = m.walls_m
+    centre = m.origin_m[:2] + (voxels[:, :2] + 0.5) * m.resolution_m
+    dx = np.minimum(centre[:, 0] - x0, x1 - centre[:, 0])
+    dy = np.minimum(centre[:, 1] - y0, y1 - centre[:, 1])
+    return np.asarray(np.maximum(np.minimum(dx, dy), 0.0), dtype=np.float32)
 
 
 def _surface_distance(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -17,6 +19,11 @@ class LocalMap(OccupancyMap):
     starts at the floor layer (the vehicle never goes below the floor), so 3 m covers it flying
     in any of rollo's worlds. When the vehicle is more than ``recentre_m`` from the window's
     centre the grid shifts by whole voxels: what stays inside is kept, what enters is unknown.
+
+    The window itself is not walled (its edges are not the world's), but it knows the world's
+    side walls (:attr:`world_walls_m`, set by the :class:`~rollocli.mapping.Mapper` from its
+    walled map): :meth:`occupied_points_m` adds points on them, so that the local planner keeps
+    the vehicle inside the world as the global planner and the mission checks do.
     """
 
     def __init__(
@@ -45,6 +52,8 @@ class LocalMap(OccupancyMap):
         )
         super().__init__(bounds, resolution_m, floor_z_m)
         self.recentre_m = float(recentre_m)
+        #: (xmin, xmax, ymin, ymax) of the world's side walls the window moves in, or None.
+        self.world_walls_m: tuple[float, float, float, float] | None = None
         #: For :meth:`mirror`: (offset and shape of the map mirrored, the window's first voxel
         #: of each of that map's columns, -1 outside the window).
         self._columns: tuple[tuple[int, int, tuple[int, int, int]], NDArray[np.intp]] | None = None
@@ -55,6 +64,57 @@ class LocalMap(OccupancyMap):
         return np.asarray(
             self.origin_m[:2] + 0.5 * np.array(self.shape[:2]) * self.resolution_m, dtype=float
         )
+
+    def occupied_points_m(
+        self,
+        center_m: ArrayLike | None = None,
+        radius_m: float | None = None,
+        *,
+        without_m: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """:meth:`OccupancyMap.occupied_points_m`, plus points on the world's side walls.
+
+        The wall points lie on the wall lines themselves (a voxel apart along them, at the
+        layers' heights above the floor layer), within the cube asked for (or the window): a
+        cylinder clears them by its radius exactly where the mission checks say it fits.
+        """
+        pts = super().occupied_points_m(center_m, radius_m, without_m=without_m)
+        if self.world_walls_m is None:
+            return pts
+        (wx0, wy0, _), (wx1, wy1, wz1) = self.bounds
+        if center_m is not None and radius_m is not None:
+            c = np.asarray(center_m, dtype=float).reshape(3)
+            lo = np.maximum(c - radius_m, (wx0, wy0, -np.inf))
+            hi = np.minimum(c + radius_m, (wx1, wy1, wz1))
+        else:
+            lo, hi = np.array([wx0, wy0, -np.inf]), np.array([wx1, wy1, wz1])
+        res = self.resolution_m
+        zs = self.origin_m[2] + (np.arange(1, self.shape[2]) + 0.5) * res
+        zs = zs[(zs >= lo[2]) & (zs <= hi[2])]
+        x0, x1, y0, y1 = self.world_walls_m
+        walls = []
+        for axis, line, along_lo, along_hi in (
+            (0, x0, y0, y1),
+            (0, x1, y0, y1),
+            (1, y0, x0, x1),
+            (1, y1, x0, x1),
+        ):
+            if not lo[axis] <= line <= hi[axis]:
+                continue
+            other = 1 - axis
+            start = self.origin_m[other] + 0.5 * res
+            first = math.ceil((max(lo[other], along_lo) - start) / res - 1e-9)
+            last = math.floor((min(hi[other], along_hi) - start) / res + 1e-9)
+            along = start + np.arange(first, last + 1) * res
+            if along.size == 0 or zs.size == 0:
+                continue
+            a, z = np.meshgrid(along, zs, indexing="ij")
+            side = np.empty((a.size, 3))
+            side[:, axis] = line
+            side[:, other] = a.reshape(-1)
+            side[:, 2] = z.reshape(-1)
+            walls.append(side)
+        return np.vstack([pts, *walls]) if walls else pts
 
     def follow(self, p_world_m: ArrayLike) -> bool:
         """Re-centre the window on ``p_world_m`` if it has drifted off centre; True if it moved."""

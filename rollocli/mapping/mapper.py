@@ -53,6 +53,7 @@ class Mapper:
                 self.resolution_m,
                 grid_origin_m=self.global_map.origin_m,
             )
+            self.local_map.world_walls_m = self.global_map.walls_m
         else:
             self.local_map.follow(p_world_m)
         return self.local_map

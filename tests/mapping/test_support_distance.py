@@ -179,3 +179,17 @@ def test_a_mapper_s_own_map_is_walled_and_its_local_window_is_not() -> None:
     mapper = Mapper(BOUNDS, load_profile())
     assert mapper.global_map.walls_m == (0.0, 4.0, 0.0, 4.0)
     assert LocalMap((2.0, 2.0, 0.0)).walls_m is None
+
+
+def test_the_local_window_puts_the_world_s_side_walls_in_the_local_planner_s_points() -> None:
+    window = LocalMap((0.5, 2.0, 0.0))  # reaches 2 m past the world's x = 0 side
+    assert window.occupied_points_m((0.5, 2.0, 0.3), 1.0).shape[0] == 0
+    window.world_walls_m = (0.0, 4.0, 0.0, 4.0)
+    pts = window.occupied_points_m((0.5, 2.0, 0.3), 1.0)
+    assert pts.shape[0] > 0
+    assert np.all(pts[:, 0] == 0.0)  # on the x = 0 line only: the others are out of the cube
+    assert np.all(np.abs(pts[:, 1] - 2.0) <= 1.0 + 1e-9)
+    assert np.all((pts[:, 2] > 0.0) & (pts[:, 2] <= 1.3 + 1e-9))
+    nearest = np.min(np.linalg.norm(pts[:, :2] - [0.5, 2.0], axis=1))
+    assert nearest == pytest.approx(0.5, abs=0.01)  # the centre's distance to the side
+    assert window.occupied_points_m((2.0, 2.0, 0.3), 1.0).shape[0] == 0  # 2 m in: none
