@@ -179,6 +179,11 @@ def test_a_mapper_s_own_map_is_walled_and_its_local_window_is_not() -> None:
     mapper = Mapper(BOUNDS, load_profile())
     assert mapper.global_map.walls_m == (0.0, 4.0, 0.0, 4.0)
     assert LocalMap((2.0, 2.0, 0.0)).walls_m is None
+    cloud = PointCloud(0.0, np.array([[1.0, 0.0, 0.2]]), ray_count=1)
+    mapper.integrate_scan(cloud, [0.6, 2.0, 0.2], np.array([0.0, 0.0, 0.0, 1.0]))
+    assert mapper.local_map is not None
+    assert mapper.local_map.walls_m is None  # its own edges are not walls ...
+    assert mapper.local_map.world_walls_m == mapper.global_map.walls_m  # ... the world's are
 
 
 def test_the_local_window_puts_the_world_s_side_walls_in_the_local_planner_s_points() -> None:
