@@ -177,7 +177,7 @@ def _goal_points(mission: Mission, profile: Profile) -> list[NDArray[np.float64]
 def _prior(mission: Mission) -> OccupancyMap | None:
     if not mission.known_map:
         return None
-    return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1)
+    return OccupancyMap.from_boxes(mission.prior_boxes(), mission.bounds_m, 0.1, walled=True)
 
 
 def flying_speed_m_s(mission: Mission) -> float:
@@ -241,7 +241,7 @@ def _mission_view(mission: Mission, profile: Profile, boxes_known: bool) -> MapV
     key = (envelope, boxes_known)
     if key not in cache:
         boxes = mission.boxes() if boxes_known else mission.prior_boxes()
-        grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1)
+        grid = OccupancyMap.from_boxes(boxes, mission.bounds_m, 0.1, walled=True)
         cache[key] = MapView.build(
             grid,
             envelope.rolling_radius_m,
@@ -297,6 +297,14 @@ class MissionEstimate:
     turn_rad: float
     rolling: tuple[RollingSpeedPlan, ...] = ()
 
+    @property
+    def takeoffs(self) -> int:
+        """Take-offs the plan flies: the legs' mode changes, plus one when the first leg starts
+        in the air (fly-only: the vehicle starts on the ground and takes off there), as the
+        sim counts them (simulation/mission.py)."""
+        first = self.legs[0].nodes[0][3] if self.legs and self.legs[0].nodes else Mode.ROLLING
+        return sum(leg.takeoffs for leg in self.legs) + int(first is Mode.FLYING)
+
     def to_json(self) -> dict[str, object]:
         """The ``rollo plan --json`` document."""
         nodes = [n for leg in self.legs for n in leg.nodes]
@@ -304,7 +312,7 @@ class MissionEstimate:
             "length_m": sum(leg.length_m for leg in self.legs),
             "rolling_distance_m": sum(leg.rolling_distance_m for leg in self.legs),
             "flying_distance_m": sum(leg.flying_distance_m for leg in self.legs),
-            "takeoffs": sum(leg.takeoffs for leg in self.legs),
+            "takeoffs": self.takeoffs,
             "estimated_energy_j": self.energy_j,
             "estimated_time_s": self.time_s,
             "turn_on_spot_rad": self.turn_rad,
