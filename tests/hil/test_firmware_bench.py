@@ -1,13 +1,18 @@
-"""``bench/firmware_in_loop.py``: one line on what is missing, and the per-mode 15 % verdict."""
+"""``bench/firmware_in_loop.py``: one line on what is missing, the per-mode 15 % verdict, and the
+sim an ArduCopter run is judged against."""
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import os
 import subprocess
 import sys
 from pathlib import Path
 from types import ModuleType
+
+from rollocli.config import load_profile
+from rollocli.config.profile import EmulatedAutopilot
 
 ROOT = Path(__file__).resolve().parents[2]
 BENCH = ROOT / "bench" / "firmware_in_loop.py"
@@ -53,3 +58,14 @@ def test_verdict_is_met_only_when_every_mode_of_every_log_is_within_15_percent()
     no_current = {m: {**q, "energy_j": None} for m, q in close.items()}
     lines = bench.report(SIM, [("MCAP", no_current)])
     assert "MCAP rolling energy unknown" in lines[-1]
+
+
+def test_the_ardupilot_sim_is_the_bundled_profile_with_ardupilots_mixer(tmp_path: Path) -> None:
+    bench = _bench()
+    assert bench._sim_profile("px4", tmp_path) == []
+    flag, path = bench._sim_profile("ardupilot", tmp_path)
+    assert flag == "--profile"
+    profile = load_profile(path)
+    assert profile.autopilot.emulate == "ardupilot"
+    # Nothing else differs from the profile the plant (rollo sitl) is built from.
+    assert dataclasses.replace(profile, autopilot=EmulatedAutopilot()) == load_profile()
