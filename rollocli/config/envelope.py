@@ -121,9 +121,9 @@ class VehicleEnvelope:
         ``(N_min + 1) · res`` for the least such ``N``: 1.10 m for r = 0.39 m, res 0.1, stride 2.
         """
         ratio = self.radius_m / resolution_m
-        n = 0
-        while math.floor(n - ratio - 0.5 + 1e-9) - math.ceil(ratio - 0.5 - 1e-9) + 1 < stride:
-            n += 1
+        # Closed form (no loop: a fuzzed profile's radius may be huge): the count is at least
+        # ``stride`` when N >= stride - 1 + ceil(ratio - 1/2) + ratio + 1/2.
+        n = math.ceil(stride - 1 + math.ceil(ratio - 0.5 - 1e-9) + ratio + 0.5 - 1e-9)
         return (n + 1) * resolution_m
 
     @property
