@@ -10,7 +10,6 @@ disarmed heartbeat (stale, reordered) does not; a disarm rollo commanded is no s
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import threading
 import time
@@ -27,8 +26,9 @@ from rollocli.link.protocol import Autopilot, LandedState
 from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Failsafe, Phase, Supervisor, SupervisorConfig
 from rollocli.recording import TOPIC_EVENTS, read_run
-from rollocli.vehicle import AttitudeTarget, ControlProfile, StateEstimate
+from rollocli.vehicle import AttitudeTarget, StateEstimate
 from tests.link.fake_autopilot import APM_GUIDED, FakeAutopilot
+from tests.link.supervisor_inputs import FLYING, ROLLING, link_status
 
 Factory = Callable[..., FakeAutopilot]
 START_NED = (0.6, 0.6, -0.2)  # the mission's start, ENU (0.6, 0.6): the same in NED
@@ -48,24 +48,9 @@ goals: [{{x_m: 2.5, y_m: 0.6}}]
 
 # --------------------------------------------------------------------------- the supervisor
 
-FLYING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.66, profile=ControlProfile.FLYING)
-ROLLING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.2, profile=ControlProfile.ROLLING)
-
 
 def status(**kw: object) -> LinkStatus:
-    base = LinkStatus(
-        t_s=0.0,
-        autopilot=Autopilot.ARDUPILOT,
-        telemetry_age_s=0.01,
-        heartbeat_age_s=0.1,
-        armed=True,
-        custom_mode=APM_GUIDED,
-        mode_name="GUIDED",
-        in_rollo_mode=True,
-        in_land_mode=False,
-        landed_state=LandedState.IN_AIR,
-    )
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+    return link_status(Autopilot.ARDUPILOT, APM_GUIDED, "GUIDED", **kw)
 
 
 #: A valid estimate inside every bounds used here (else localization-lost holds would fire).

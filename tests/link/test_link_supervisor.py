@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -17,27 +16,14 @@ from rollocli.link.protocol import Autopilot, LandedState
 from rollocli.link.status import LinkStatus
 from rollocli.link.supervisor import Action, Failsafe, Phase, Supervisor, SupervisorConfig
 from rollocli.vehicle import AttitudeTarget, BatteryReading, ControlProfile, StateEstimate
+from tests.link.supervisor_inputs import FLYING, ROLLING, link_status
 
 DT = 0.02
 BOUNDS = ((0.0, 0.0, 0.0), (10.0, 5.0, 3.0))
-FLYING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.66, profile=ControlProfile.FLYING)
-ROLLING = AttitudeTarget(0.0, (0.0, 0.0, 0.0, 1.0), 0.2, profile=ControlProfile.ROLLING)
 
 
 def status(**kw: object) -> LinkStatus:
-    base = LinkStatus(
-        t_s=0.0,
-        autopilot=Autopilot.PX4,
-        telemetry_age_s=0.01,
-        heartbeat_age_s=0.1,
-        armed=True,
-        custom_mode=6 << 16,
-        mode_name="OFFBOARD",
-        in_rollo_mode=True,
-        in_land_mode=False,
-        landed_state=LandedState.IN_AIR,
-    )
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+    return link_status(Autopilot.PX4, 6 << 16, "OFFBOARD", **kw)
 
 
 LAND_MODE = {"in_rollo_mode": False, "in_land_mode": True, "mode_name": "AUTO.LAND"}
