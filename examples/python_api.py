@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from rollocli.analysis import analyse, hover_power_w
-from rollocli.autonomy.pipeline import estimate_mission
+from rollocli.autonomy.estimate import estimate_mission
 from rollocli.config import load_mission, load_profile
 from rollocli.logs import read_log
 from rollocli.simulation.mission import run_mission

@@ -70,7 +70,7 @@ def plan(
     """
 
     def body() -> None:
-        from rollocli.autonomy.pipeline import estimate_mission  # noqa: PLC0415
+        from rollocli.autonomy.estimate import estimate_mission  # noqa: PLC0415
         from rollocli.config import load_mission, load_profile  # noqa: PLC0415
         from rollocli.plotting.plan import plot_paths  # noqa: PLC0415
 

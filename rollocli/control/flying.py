@@ -91,7 +91,9 @@ def limit_tilt(body_z: ArrayLike, max_angle_rad: float) -> Vec:
     if norm < 1e-9:
         # Parallel to up (or down): any horizontal direction will do; PX4 picks x.
         rejection, norm = np.array([1.0, 0.0, 0.0]), 1.0
-    return math.cos(angle) * _Z_UP + math.sin(angle) * rejection / norm
+    return np.asarray(
+        math.cos(angle) * _Z_UP + math.sin(angle) * rejection / norm, dtype=np.float64
+    )
 
 
 def _quat_from_matrix_xyzw(R: Vec) -> Vec:

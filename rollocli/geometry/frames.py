@@ -101,7 +101,7 @@ def rotation_matrix_xyzw(q_xyzw: ArrayLike) -> Vec:
 
 def quat_rotate_xyzw(q_xyzw: ArrayLike, v: ArrayLike) -> Vec:
     """Rotate vector(s) ``v`` (shape (3,) or (N, 3)) by the quaternion."""
-    return np.asarray(v, dtype=float) @ rotation_matrix_xyzw(q_xyzw).T
+    return np.asarray(np.asarray(v, dtype=float) @ rotation_matrix_xyzw(q_xyzw).T, dtype=np.float64)
 
 
 def quat_from_euler_xyzw(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Vec:
@@ -265,11 +265,15 @@ class MissionFrame:
 
     def vector_to_mission(self, v_local: ArrayLike) -> Vec:
         """A local world vector (velocity) in the mission frame: rotated only."""
-        return np.asarray(v_local, dtype=float) @ _rot_z(self.yaw_offset_rad).T
+        return np.asarray(
+            np.asarray(v_local, dtype=float) @ _rot_z(self.yaw_offset_rad).T, dtype=np.float64
+        )
 
     def vector_to_local(self, v_mission: ArrayLike) -> Vec:
         """A mission world vector in the local frame: rotated only."""
-        return np.asarray(v_mission, dtype=float) @ _rot_z(-self.yaw_offset_rad).T
+        return np.asarray(
+            np.asarray(v_mission, dtype=float) @ _rot_z(-self.yaw_offset_rad).T, dtype=np.float64
+        )
 
     def quat_to_mission(self, q_local_xyzw: ArrayLike) -> Vec:
         """An attitude (body in the local world, scalar last) in the mission world."""

@@ -128,7 +128,8 @@ class OccupancyMap:
 
     def voxel_centers_m(self, indices: NDArray[np.intp]) -> NDArray[np.float64]:
         """Return the world centres (N, 3) of voxel indices (N, 3)."""
-        return self.origin_m + (np.asarray(indices, dtype=float) + 0.5) * self.resolution_m
+        centres = self.origin_m + (np.asarray(indices, dtype=float) + 0.5) * self.resolution_m
+        return np.asarray(centres, dtype=np.float64)
 
     def index_of(self, p_world_m: ArrayLike) -> NDArray[np.intp]:
         """Return the (…, 3) integer voxel index of world point(s) (not bounds-checked)."""

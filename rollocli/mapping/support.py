@@ -118,7 +118,7 @@ class SupportMap:
         xy = np.asarray(xy_m, dtype=float)[..., :2]
         ij = np.floor((xy - self.origin_m) / self.resolution_m).astype(np.intp)
         hi = np.array(self.height_m.shape) - 1
-        return np.clip(ij, 0, hi)
+        return np.asarray(np.clip(ij, 0, hi), dtype=np.intp)
 
     def height_at(self, xy_m: ArrayLike) -> NDArray[np.float64]:
         """Return the support height (…) under world x, y point(s)."""

@@ -136,7 +136,8 @@ class RunLog:
 
     def times_s(self, topic: str) -> NDArray[np.float64]:
         """Log times of the topic's messages on the run clock (zero subtracted), seconds."""
-        return (self.log_times_ns(topic) - self.clock_zero_unix_ns).astype(float) * 1e-9
+        ns = self.log_times_ns(topic) - self.clock_zero_unix_ns
+        return np.asarray(ns.astype(float) * 1e-9, dtype=np.float64)
 
     def messages(self, topic: str) -> list[dict[str, Any]]:
         """Decoded JSON payloads of the topic, in file order.

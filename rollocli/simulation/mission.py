@@ -15,7 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from rollocli.autonomy.pipeline import Autonomy, AutonomyOptions, Outcome, estimate_mission
+from rollocli.autonomy.estimate import estimate_mission
+from rollocli.autonomy.pipeline import Autonomy, AutonomyOptions, Outcome
 from rollocli.autonomy.runner import SimClock, run
 from rollocli.config import Mission, Profile
 from rollocli.errors import RolloError

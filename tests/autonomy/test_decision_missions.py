@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import itertools
 
-from rollocli.autonomy.pipeline import estimate_mission
+from rollocli.autonomy.estimate import estimate_mission
 from rollocli.config import load_mission, load_profile
 from rollocli.config.envelope import VehicleEnvelope
 from rollocli.vehicle import Mode

@@ -7,7 +7,8 @@ import math
 
 import pytest
 
-from rollocli.autonomy.pipeline import _trapezoid_s, flight_cruise_m_s
+from rollocli.autonomy.estimate import _trapezoid_s
+from rollocli.autonomy.pipeline import flight_cruise_m_s
 from rollocli.config import load_mission, load_profile
 from rollocli.planning.speed import HOP_ACCEL_M_S2
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from bench.unseen_missions import Generated, generate
-from rollocli.autonomy.pipeline import estimate_mission
+from rollocli.autonomy.estimate import estimate_mission
 from rollocli.config import load_mission, load_profile
 from rollocli.config.envelope import VehicleEnvelope
 from rollocli.errors import ConfigError

@@ -242,7 +242,7 @@ def _timed(func: Callable[[], str]) -> Outcome:
 
 def check_mission(path: Path, *, plan: bool = True) -> Outcome:
     """Load a mission, check it against the Rollocopter, and plan it when the world is small."""
-    from rollocli.autonomy.pipeline import estimate_mission  # noqa: PLC0415
+    from rollocli.autonomy.estimate import estimate_mission  # noqa: PLC0415
     from rollocli.config import load_mission, load_profile  # noqa: PLC0415
 
     def run() -> str:
@@ -274,7 +274,7 @@ def check_sweep(path: Path) -> Outcome:
 
 def check_profile(path: Path) -> Outcome:
     """Load a profile and plan the open floor with it (the profile's numbers in use)."""
-    from rollocli.autonomy.pipeline import estimate_mission  # noqa: PLC0415
+    from rollocli.autonomy.estimate import estimate_mission  # noqa: PLC0415
     from rollocli.config import load_mission, load_profile  # noqa: PLC0415
     from rollocli.timing import Scheduler  # noqa: PLC0415
 

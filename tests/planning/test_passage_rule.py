@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from rollocli.autonomy.pipeline import _mission_view, estimate_mission
+from rollocli.autonomy.estimate import estimate_mission
+from rollocli.autonomy.pipeline import _mission_view
 from rollocli.config import bounds, load_mission, load_profile
 from rollocli.config.envelope import LATTICE_STRIDE, VehicleEnvelope
 from rollocli.errors import ConfigError

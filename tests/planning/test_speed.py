@@ -126,7 +126,8 @@ def test_empty_and_single_node_stretches() -> None:
 def test_mission_options_reach_the_pipeline_and_the_plan() -> None:
     import dataclasses  # noqa: PLC0415
 
-    from rollocli.autonomy.pipeline import estimate_mission, rolling_speed_m_s  # noqa: PLC0415
+    from rollocli.autonomy.estimate import estimate_mission  # noqa: PLC0415
+    from rollocli.autonomy.pipeline import rolling_speed_m_s  # noqa: PLC0415
     from rollocli.config import load_mission  # noqa: PLC0415
 
     mission = load_mission("open_floor")

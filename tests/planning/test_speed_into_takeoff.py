@@ -45,7 +45,7 @@ def test_a_roof_over_the_way_does_not_narrow_the_corridor() -> None:
     # the cross-track error, which is sideways, inside the spare width: it reads the room beside
     # the vehicle (0.55 m to the walls), not the 3-D distance to the roof (0.35 m), which made the
     # whole 6 m stretch a 0.11 m/s crawl (57 s for the mission on seed 2 instead of 18 s).
-    from rollocli.autonomy.pipeline import estimate_mission  # noqa: PLC0415 (the whole planner)
+    from rollocli.autonomy.estimate import estimate_mission  # noqa: PLC0415 (the whole planner)
     from rollocli.config import load_mission  # noqa: PLC0415
 
     estimate = estimate_mission(load_mission("low_tunnel"), PROFILE)
