@@ -42,6 +42,9 @@ class Mapper:
         self.global_map = (
             prior.copy() if prior is not None else OccupancyMap(bounds, resolution_m, walled=True)
         )
+        if prior is not None:
+            # A known map's solids are there: rays add to them, never carve them.
+            self.global_map.keep_known()
         self.local_size_m = local_size_m
         self.local_map: LocalMap | None = None
 

@@ -108,6 +108,8 @@ class OccupancyMap:
         self._ids = np.zeros(self.size, dtype=np.int32)
         #: The last scan's outcome (flat voxel ids touched, hit mask), for a window to mirror.
         self.last_update: tuple[NDArray[np.intp], NDArray[np.bool_]] | None = None
+        #: Flat mask of the voxels a known prior holds occupied (:meth:`keep_known`), or None.
+        self.known: NDArray[np.bool_] | None = None
         self.clear()
 
     # ------------------------------------------------------------------ basic geometry
@@ -142,6 +144,7 @@ class OccupancyMap:
 
     def clear(self) -> None:
         """Forget everything but the floor (e.g. on localization failure)."""
+        self.known = None
         self.logodds.fill(0.0)
         self.observed.fill(False)
         self.logodds[:, :, 0] = L_MAX
@@ -402,6 +405,22 @@ class OccupancyMap:
         self.last_update = (touched, kind == 2)
         self.apply_update(touched, kind == 2)
 
+    def keep_known(self) -> None:
+        """Hold the voxels occupied now (a known prior's solids) occupied whatever rays say.
+
+        A mission's known map states that its solids are there. Rasterised, a solid fills every
+        voxel it overlaps, and rays carve the voxels it only partly fills: grazing rays with a
+        little range noise run on through the top voxel of a 0.2 m platform's rim (the support
+        map then reads two 0.1 m steps, a ramp the planner rolls up and the wheels cannot), and
+        rays passing a divider's end clear the voxel its last 2 cm stand in (the map then puts
+        the end a voxel short, and a plan that keeps the radius on the map keeps 4 cm in truth).
+        Rays still add what the prior does not hold (a hidden wall). A prior holds only the
+        solids present in the run (``Mission.prior_boxes``: removable obstacles taken out of the
+        run are out of the prior too), so nothing it holds needs clearing.
+        """
+        occ = self.obstacle_mask()
+        self.known = occ.reshape(-1).copy() if occ.any() else None
+
     def apply_update(self, touched: NDArray[np.intp], hit: NDArray[np.bool_]) -> None:
         """Apply one scan's outcome: ``touched`` flat voxel ids, ``hit`` True where hit."""
         nz = self.shape[2]
@@ -410,7 +429,10 @@ class OccupancyMap:
         flat_o = self.observed.reshape(-1)
         values = flat_l[touched]
         values += delta
-        flat_l[touched] = np.clip(values, L_MIN, L_MAX, out=values)
+        np.clip(values, L_MIN, L_MAX, out=values)
+        if self.known is not None:
+            values[self.known[touched]] = L_MAX
+        flat_l[touched] = values
         flat_o[touched] = True
         # The floor is given (flat world); rays never clear it.
         floor = touched[_where(touched % nz == 0)]
@@ -536,6 +558,7 @@ class OccupancyMap:
         other.shape = self.shape
         other.logodds = self.logodds.copy()
         other.observed = self.observed.copy()
+        other.known = None if self.known is None else self.known.copy()
         other._scratch = np.zeros(self.size, dtype=np.uint8)
         other._ids = np.zeros(self.size, dtype=np.int32)
         other.last_update = None

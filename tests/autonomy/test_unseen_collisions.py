@@ -1,0 +1,130 @@
+"""Collisions found on missions nobody here wrote (bench/unseen_missions.py, issue 10 failure B).
+
+Both open ones had one cause: on a known map, rays carved the prior's voxels that a solid only
+partly fills, so the run's map became *less* than the truth it started from.
+
+* Generated seed 20 (a room with a divider): rays passing the divider's end cleared the voxel
+  its last 2.4 cm stand in; the plan then kept the 0.39 m radius from a face a voxel short of the
+  real one, 0.036 m of true clearance, and the vehicle, 0.07 m off its path at 0.6 m/s, hit the
+  end (sim seeds 1 and 2 at 4.9 s).
+* Generated seed 86 (a room with a 0.2 m platform): grazing rays ending a centimetre low (range
+  noise) ran on through the top voxel of the platform's rim; the support map read two 0.1 m
+  steps, A* rolled up a ramp the wheels cannot climb, and the vehicle looped until the time-out
+  (every sim seed) and then hit something.
+
+The rule (``OccupancyMap.keep_known``, called by the Mapper on a prior): a known map's solids are
+there, rays add to them and never carve them. The unit tests check it against the geometry's
+own truth (the map's clearance never exceeds the true one; a platform's rim keeps its height),
+with the same rays carving a map without the rule, so they can fail.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bench.unseen_missions import generate
+from rollocli.config import load_mission, load_profile
+from rollocli.config.envelope import VehicleEnvelope
+from rollocli.geometry.shapes import Box
+from rollocli.mapping import Mapper, OccupancyMap
+from rollocli.mapping.support import SupportMap
+
+PROFILE = load_profile()
+ENVELOPE = VehicleEnvelope.from_profile(PROFILE)
+BOUNDS = ((0.0, 0.0, 0.0), (6.0, 4.0, 2.0))
+STEP_M = 0.15  # the pipeline's SUPPORT_STEP_M
+
+
+def _support(m: OccupancyMap) -> SupportMap:
+    return SupportMap.from_occupancy(
+        m, ENVELOPE.rolling_radius_m, ENVELOPE.rolling_height_m, STEP_M
+    )
+
+
+def _clearance_m(s: SupportMap, xy_m: tuple[float, float]) -> float:
+    i, j = s.cell_of(np.array(xy_m))
+    return float(s.distance_m[i, j])
+
+
+def _run_map(boxes: list[Box]) -> tuple[OccupancyMap, OccupancyMap]:
+    """The Mapper's run map over a known prior, and a plain copy of the prior (no rule)."""
+    prior = OccupancyMap.from_boxes(boxes, BOUNDS, 0.1, walled=True)
+    return Mapper(BOUNDS, PROFILE, 0.1, prior=prior).global_map, prior.copy()
+
+
+def _scan(maps: tuple[OccupancyMap, ...], origin: list[float], ends: np.ndarray) -> None:
+    for _ in range(20):  # 2 s of scans at 10 Hz
+        for m in maps:
+            m.integrate_rays(np.array(origin), ends)
+
+
+def _pass_by(maps: tuple[OccupancyMap, ...], y_m: float) -> None:
+    """Level rays along x at every layer up to 0.6 m, at ``y_m``: a lidar's fan, rolled past."""
+    for z in np.arange(0.05, 0.6, 0.1):
+        _scan(maps, [0.5, y_m, z], np.array([[5.5, y_m, z]]))
+
+
+def test_rays_passing_a_dividers_end_do_not_give_the_map_more_room_than_the_truth() -> None:
+    # The divider's end is 2.4 cm into the voxel [2.0, 2.1) in y (seed 20's was 2.4 cm too).
+    end_y = 2.024
+    divider = Box(center_m=(3.0, end_y / 2.0, 0.5), size_m=(0.15, end_y, 1.0))
+    kept, carved = _run_map([divider])
+    # Rays 1-6 cm past the end, to returns on the far side.
+    for y in np.linspace(2.034, 2.094, 4):
+        _pass_by((kept, carved), float(y))
+    probe = (3.05, 2.45)  # a cell centre 0.426 m from the end, as seed 20's path row
+    truth = probe[1] - end_y
+    assert _clearance_m(_support(kept), probe) <= truth
+    # Without the rule the same rays clear the end's voxel: the map says 0.45 m.
+    assert _clearance_m(_support(carved), probe) > truth
+
+
+def test_rays_grazing_a_platform_do_not_turn_its_rim_into_a_ramp() -> None:
+    top = 0.2  # over the wheels' 0.15 m step: the rim is an edge
+    platform = Box(center_m=(3.5, 2.0, top / 2.0), size_m=(2.0, 2.0, top))
+    kept, carved = _run_map([platform])
+    # Returns on the top, a centimetre low (range noise), from the lidar 0.35 m up, 2 m away.
+    xs = np.linspace(2.6, 4.4, 10)
+    ends = np.array([[x, y, top - 0.01] for x in xs for y in (1.8, 2.0, 2.2)])
+    _scan((kept, carved), [0.6, 2.0, 0.35], ends)
+    rim = [np.array([2.55, y]) for y in (1.85, 2.05, 2.15)]
+    s = _support(kept)
+    for p in rim:
+        i, j = s.cell_of(p)
+        assert s.height_m[i, j] == pytest.approx(top)
+        assert s.edge[i, j]
+    # Without the rule the rim's top voxel is carved: a 0.1 m step the planner would roll up.
+    c = _support(carved)
+    assert any(float(c.height_at(p)) < top - 0.05 for p in rim)
+
+
+def test_rays_still_add_what_a_known_map_does_not_hold() -> None:
+    kept, _ = _run_map([Box(center_m=(1.0, 1.0, 0.5), size_m=(0.2, 0.2, 1.0))])
+    hidden = np.array([[4.55, y, z] for y in np.linspace(1.5, 2.5, 11) for z in (0.25, 0.35)])
+    _scan((kept,), [1.5, 2.0, 0.3], hidden)
+    assert kept.occupied[tuple(kept.index_of(np.array([4.55, 2.0, 0.3])))]
+    assert _clearance_m(_support(kept), (4.25, 2.05)) < ENVELOPE.rolling_radius_m
+
+
+def test_a_copy_of_the_run_map_keeps_the_rule() -> None:
+    kept, _ = _run_map([Box(center_m=(3.0, 1.012, 0.5), size_m=(0.15, 2.024, 1.0))])
+    other = kept.copy()
+    assert other.known is not None
+    assert kept.known is not None
+    assert np.array_equal(other.known, kept.known)
+    _pass_by((other,), 2.06)
+    assert other.occupied[tuple(other.index_of(np.array([3.0, 2.05, 0.3])))]
+
+
+def test_the_sim_rolls_past_a_dividers_end_without_cutting_into_it(tmp_path: Path) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    mission = load_mission(generate(20).write(tmp_path))
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=1)  # collided at 4.9 s before the rule
+    assert result.collisions == 0
+    assert result.outcome.value == "goal_reached"
+    assert result.takeoffs == 0
