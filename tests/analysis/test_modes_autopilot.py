@@ -93,7 +93,9 @@ def test_low_thrust_is_on_the_ground_whatever_the_height_drifts_to() -> None:
     track = Track(T, np.column_stack([np.zeros((len(T), 2)), z]), "z")
     thrust = Signal(T, _steps(T, (0.0, 0.0), (62.0, 0.6), (100.0, 0.1), (105.0, 0.0)), "t")
     times = _times(analyse(_flight(track=track, height_agl=None, thrust=thrust), **ANALYSE))
-    assert times["rolling"] == pytest.approx(2.0 + 5.0)  # 60–62 and 100–105
+    # 60–62: on the ground (not flying), and armed at zero thrust standing still: idle.
+    assert times["rolling"] == pytest.approx(5.0)  # 100–105
+    assert times["idle"] == pytest.approx(60.0 + 2.0 + 5.0)
     assert times["flying"] == pytest.approx(38.0)
 
 
@@ -103,12 +105,17 @@ def test_without_thrust_on_the_ground_is_rolling() -> None:
     assert times["transition"] == pytest.approx(0.0)
 
 
-def test_a_log_without_arming_has_no_idle_row() -> None:
+def test_a_log_without_arming_is_idle_only_at_idle_thrust() -> None:
+    # No arming: the zero thrust of 0–60 s and 105–110 s alone says idle; 100–105 s at 0.2 ×
+    # hover rolls.
     report = analyse(_flight(armed=None), **ANALYSE)
-    assert "idle" not in report.per_mode
+    assert _times(report)["idle"] == pytest.approx(60.0 + 5.0)
+    assert _times(report)["rolling"] == pytest.approx(5.0)
     modes = mode_series(_flight(armed=None))
     assert modes is not None
     assert "disarmed" not in modes.source
+    no_thrust = analyse(_flight(armed=None, thrust=None), **ANALYSE)
+    assert "idle" not in no_thrust.per_mode
 
 
 def _tlog(path: Path) -> Path:

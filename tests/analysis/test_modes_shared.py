@@ -56,17 +56,20 @@ def test_old_arducopter_arming_event_comes_before_the_throttle() -> None:
     assert throttle_s - armed_at < 10.0
     report = analyse(data, **ANALYSE)
     idle, flying = report.per_mode["idle"], report.per_mode["flying"]
-    # Disarmed, only the avionics draw; flying draws tens of times more.
-    assert idle.time_s == pytest.approx(armed_at, abs=1.0)
+    # Disarmed, and then armed until the first throttle (CTUN.ThrOut 0, standing): idle. The
+    # arming wait is 2.1 s here, so idle ends clearly after the arming.
+    assert throttle_s - armed_at > 1.5
+    assert idle.time_s == pytest.approx(throttle_s, abs=0.5)
     assert idle.mean_power_w is not None
     assert flying.mean_power_w is not None
+    # Only the avionics draw; flying draws tens of times more.
     assert idle.mean_power_w < 15.0
     assert flying.mean_power_w > 150.0
-    # Armed, throttle below 0.4 × THR_MID (the hover throttle) until the climb: on the ground
-    # (though the EKF height reads over 1 m there).
+    # Armed, throttle above idle but below 0.4 × THR_MID (the hover throttle) until the climb:
+    # on the ground, rolling (though the EKF height reads over 1 m there).
     assert lift_ms is not None
     rolling = report.per_mode["rolling"]
-    assert rolling.time_s == pytest.approx((lift_ms - first_ms) / 1e3 - armed_at, abs=1.0)
+    assert rolling.time_s == pytest.approx((lift_ms - first_ms) / 1e3 - throttle_s, abs=1.0)
     assert rolling.mean_power_w is not None
     assert rolling.mean_power_w < 0.25 * flying.mean_power_w  # motors spinning up, no lift
 
