@@ -52,11 +52,15 @@ def test_px4_gets_the_plant_battery_as_battery_status() -> None:
         sim.start()
         FakePx4(sim_port, _spin).run(n_sensors=250)  # 1 s of plant time
         got: list[Any] = []
-        end = time.monotonic() + 2.0
-        while time.monotonic() < end and len(got) < 8:
-            msg = listener.recv_match(type="BATTERY_STATUS", blocking=True, timeout=0.2)
+        # Drain what was sent: under load more than 8 are queued, and an early one read as the
+        # last held the voltage before the rotors' sag (24.64 V against the plant's 24.31 V).
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end:
+            msg = listener.recv_match(type="BATTERY_STATUS", blocking=True, timeout=0.3)
             if msg is not None:
                 got.append(msg)
+            elif len(got) >= 8:
+                break
         reading = plant.battery()
     finally:
         sim.close()
