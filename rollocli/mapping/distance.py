@@ -71,14 +71,24 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
     nz = m.shape[2]
     d = np.full(m.shape, np.inf, dtype=np.float32)
     previous = -1
-    for k in np.flatnonzero(obstacle.any(axis=(0, 1))):
+    # The last view's layers of this grid: a layer whose obstacles did not change since keeps
+    # its transform (the map changes only where the vehicle scanned in the last half second).
+    kept = m.band_layers
+    fresh: dict[int, tuple[NDArray[np.bool_], NDArray[np.float32]]] = {}
+    for k in np.flatnonzero(obstacle.any(axis=(0, 1))).tolist():
         layer = obstacle[:, :, k]
+        old = kept.get(k)
         if previous >= 0 and np.array_equal(layer, obstacle[:, :, previous]):
             d[:, :, k] = d[:, :, previous]  # walls: the same section layer after layer
+        elif old is not None and np.array_equal(layer, old[0]):
+            d[:, :, k] = old[1]
         else:
             dk = distance_transform_edt(~layer, sampling=res)
             d[:, :, k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
+        fresh[k] = (layer.copy(), d[:, :, k].copy())
         previous = int(k)
+    kept.clear()
+    kept.update(fresh)
     # Layers a cylinder centred in layer k overlaps: |z_k' - z_k| < half_height + res/2.
     # The walls are the same in every layer: the band's minimum of them is themselves.
     reach = max(0, math.ceil(half_height_m / res - 0.5 - 1e-9))

@@ -43,6 +43,10 @@ __all__ = [
 
 Bounds = tuple[tuple[float, float, float], tuple[float, float, float]]
 
+#: Up to this many rays, :meth:`OccupancyMap.integrate_rays` runs in Python floats (the same
+#: update as the vectorised path; a numpy call costs more than a ray's arithmetic there).
+_FEW_RAYS = 4
+
 
 def logodds(p: float) -> float:
     """Return log(p / (1 - p))."""
@@ -110,6 +114,10 @@ class OccupancyMap:
         self.last_update: tuple[NDArray[np.intp], NDArray[np.bool_]] | None = None
         #: Flat mask of the voxels a known prior holds occupied (:meth:`keep_known`), or None.
         self.known: NDArray[np.bool_] | None = None
+        #: Layer k's obstacle section and its 2-D distance transform, as the last
+        #: :func:`~rollocli.mapping.distance.band_distance_m` of this grid computed them (it
+        #: reuses a layer whose section is unchanged).
+        self.band_layers: dict[int, tuple[NDArray[np.bool_], NDArray[np.float32]]] = {}
         self.clear()
 
     # ------------------------------------------------------------------ basic geometry
@@ -194,16 +202,24 @@ class OccupancyMap:
             lo[2] = max(int(lo[2]), 1)  # never the floor layer
             sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
             block = self.observed[sub] & (self.logodds[sub] >= 0.0)
+        block = np.ascontiguousarray(block)
+        sx, sy, sz = block.shape
         if without_m is not None and block.size:
             idx = self.index_of(np.asarray(without_m, dtype=float).reshape(-1, 3)) - lo
             # Negative indices wrap to huge unsigned ones: one comparison per axis.
             u = idx.astype(np.uintp)
-            inside = u[:, 0] < block.shape[0]
-            inside &= u[:, 1] < block.shape[1]
-            inside &= u[:, 2] < block.shape[2]
+            inside = u[:, 0] < sx
+            inside &= u[:, 1] < sy
+            inside &= u[:, 2] < sz
             i = np.flatnonzero(inside)
-            block[idx[i, 0], idx[i, 1], idx[i, 2]] = False
-        return self.voxel_centers_m(np.argwhere(block) + lo)
+            # Flat indices into the (contiguous) block: one gather each, not a 3-D scatter.
+            block.reshape(-1)[(idx[i, 0] * sy + idx[i, 1]) * sz + idx[i, 2]] = False
+        # np.argwhere's indices (C order) from the flat ones: argwhere itself is several times
+        # slower on a block this size.
+        flat = np.flatnonzero(block)
+        ij, k = np.divmod(flat, sz)
+        i_, j = np.divmod(ij, sy)
+        return self.voxel_centers_m(np.stack([i_, j, k], axis=1) + lo)
 
     # ------------------------------------------------------------------ updates
     def integrate_rays(
@@ -229,6 +245,9 @@ class OccupancyMap:
             if hit is None
             else np.asarray(hit, dtype=bool).reshape(-1)
         )
+        if ends.shape[0] <= _FEW_RAYS:
+            self._integrate_few(o, ends, is_hit)
+            return
         res = self.resolution_m
         ny, nz = self.shape[1], self.shape[2]
         # Floor returns (within the noise band of the plane) belong to the floor layer.
@@ -239,7 +258,8 @@ class OccupancyMap:
         # Work in voxel units: the grid is the box [0, n) on each axis.
         o_v = (o - self.origin_m) / res
         shape = np.array(self.shape)
-        hidx = np.floor((ends - self.origin_m) / res).astype(np.intp)
+        ends_v = (ends - self.origin_m) / res
+        hidx = np.floor(ends_v).astype(np.intp)
         # In the grid: 0 <= index < shape on each axis, one unsigned comparison per axis (a
         # negative index wraps to a huge one).
         unsigned = hidx.astype(np.uintp)
@@ -253,9 +273,8 @@ class OccupancyMap:
         # many times as they are, as OctoMap's "discretize" insertion: a dense scan ends a few
         # rays in each voxel, so this carves a third to a quarter of the rays.
         voxels, first, hits = self._group(hflat)
-        centres = (ends[g[first]] - self.origin_m) / res
         single = _where(~grouped)  # no return, or a return outside the grid: carved as they are
-        ray_ends = np.vstack([centres, (ends[single] - self.origin_m) / res])
+        ray_ends = ends_v[np.concatenate([g[first], single])]
         ray_hit = np.concatenate([np.ones(voxels.shape[0], bool), np.zeros(single.shape[0], bool)])
         weight = np.concatenate([hits, np.ones(single.shape[0], np.intp)])
         flat, sample_weight = self._carve(o_v, ray_ends, ray_hit, weight)
@@ -264,6 +283,141 @@ class OccupancyMap:
         else:
             hit_voxels = voxels
         self._apply(self._unique(flat), hit_voxels)
+
+    def _integrate_few(
+        self, o: NDArray[np.float64], ends: NDArray[np.float64], is_hit: NDArray[np.bool_]
+    ) -> None:
+        """:meth:`integrate_rays` for a handful of rays (the height sensors' two, ten times a
+        second), in Python floats instead of some hundred numpy calls on arrays of two.
+
+        Every step is the vectorised path's, in its order and with its arithmetic (IEEE doubles
+        are the same in Python; the carve's samples are computed in float32 by numpy as there;
+        the ray length by the same ``einsum``), so the update is the same voxel for voxel and
+        bit for bit (``tests/mapping/test_few_rays.py`` compares the two on random rays).
+        """
+        res = self.resolution_m
+        shape = self.shape
+        ny, nz = shape[1], shape[2]
+        ox, oy, oz = (float(v) for v in self.origin_m)
+        floor_top = self.floor_z_m + self.floor_band_m
+        floor_end = self.floor_z_m - 0.5 * res
+        rays: list[tuple[float, float, float]] = []
+        hits: list[bool] = []
+        grouped: dict[int, list[int]] = {}  # end voxel -> [first ray, rays ending there]
+        singles: list[tuple[float, float, float]] = []
+        for (ex, ey, z), h in zip(ends.tolist(), is_hit.tolist(), strict=True):
+            ez = min(z, floor_end) if h and z < floor_top else z
+            end_v = ((ex - ox) / res, (ey - oy) / res, (ez - oz) / res)
+            i, j, k = (math.floor(c) for c in end_v)
+            if h and 0 <= i < shape[0] and 0 <= j < shape[1] and 0 <= k < shape[2]:
+                voxel = (i * ny + j) * nz + k
+                entry = grouped.get(voxel)
+                if entry is None:
+                    grouped[voxel] = [len(rays), 1]
+                else:
+                    entry[1] += 1
+                rays.append(end_v)
+            else:
+                singles.append(end_v)
+                rays.append(end_v)
+            hits.append(h)
+        voxels = sorted(grouped)
+        ray_ends = [rays[grouped[v][0]] for v in voxels] + singles
+        ray_hit = [True] * len(voxels) + [False] * len(singles)
+        weight = [grouped[v][1] for v in voxels] + [1] * len(singles)
+        o_v = ((float(o[0]) - ox) / res, (float(o[1]) - oy) / res, (float(o[2]) - oz) / res)
+        flat, flat_weight = self._carve_few(o_v, ray_ends, ray_hit, weight)
+        if voxels and flat:
+            passes: dict[int, int] = {}
+            wanted = set(voxels)
+            for f, w in zip(flat, flat_weight, strict=True):
+                if f in wanted:
+                    passes[f] = passes.get(f, 0) + w
+            hit_voxels = [v for v in voxels if grouped[v][1] >= passes.get(v, 0)]
+        else:
+            hit_voxels = voxels
+        # _unique's order: each voxel once, at its last sample; then _apply's.
+        last: dict[int, None] = {}
+        for f in reversed(flat):
+            last.setdefault(f)
+        hit_set = set(hit_voxels)
+        passed = [f for f in reversed(last) if f not in hit_set]
+        touched = np.array(passed + hit_voxels, dtype=np.intp)
+        kind = np.zeros(touched.shape[0], dtype=bool)
+        kind[len(passed) :] = True
+        self.last_update = (touched, kind)
+        self.apply_update(touched, kind)
+
+    def _carve_few(
+        self,
+        o_v: tuple[float, float, float],
+        ends_v: list[tuple[float, float, float]],
+        hit: list[bool],
+        weight: list[int],
+    ) -> tuple[list[int], list[int]]:
+        """:meth:`_carve` of a few rays: the voxels kept (a sample repeating the previous one
+        dropped, across rays too) and the weight of each sample's ray."""
+        if not ends_v:
+            return [], []
+        d = np.array(ends_v, dtype=float) - np.array(o_v)
+        lengths = np.sqrt(np.einsum("ij,ij->i", d, d)).tolist()
+        shape = self.shape
+        inf = math.inf
+        counts: list[int] = []
+        starts: list[list[float]] = []
+        incs: list[list[float]] = []
+        weights: list[int] = []
+        for r, (dv, length) in enumerate(zip(d.tolist(), lengths, strict=True)):
+            if not length > 1e-9:
+                continue
+            t_enter = -inf
+            t_exit = inf
+            t_end_voxel = -inf
+            u_axes: list[float] = []
+            for axis in range(3):
+                u = dv[axis] / length
+                inv = 1.0 / u if u != 0.0 else math.copysign(inf, u)
+                t_a = (1e-3 - o_v[axis]) * inv
+                t_b = ((shape[axis] - 1e-3) - o_v[axis]) * inv
+                t_a = -inf if math.isnan(t_a) else t_a
+                t_b = inf if math.isnan(t_b) else t_b
+                t_enter = max(t_enter, min(t_a, t_b))
+                t_exit = min(t_exit, max(t_a, t_b))
+                cell = float(math.floor(ends_v[r][axis]))
+                face = cell if u > 0 else cell + 1.0
+                t_face = (face - o_v[axis]) * inv if abs(u) > 1e-12 else -inf
+                t_end_voxel = max(t_end_voxel, t_face)
+                u_axes.append(u)
+            t_enter = max(t_enter, 0.0)
+            t_stop = min(t_end_voxel if hit[r] else length, t_exit)
+            span = (t_stop - t_enter) / 0.5
+            if not (math.isfinite(span) and span > 0.0):
+                continue  # the vectorised cast of a non-finite span clips to no sample too
+            counts.append(math.ceil(span))
+            starts.append([o_v[axis] + u_axes[axis] * t_enter for axis in range(3)])
+            incs.append([u_axes[axis] * 0.5 for axis in range(3)])
+            weights.append(weight[r])
+        if not counts:
+            return [], []
+        # The samples in float32, as the vectorised carve computes them (one array for all).
+        reps = np.array(counts)
+        k = np.concatenate([np.arange(c, dtype=np.float32) for c in counts])
+        c = np.repeat(np.array(incs, dtype=np.float32), reps, axis=0)
+        c *= k[:, None]
+        c += np.repeat(np.array(starts, dtype=np.float32), reps, axis=0)
+        index = c.astype(np.int32)
+        stride_x, stride_y = shape[1] * shape[2], shape[2]
+        flat: list[int] = []
+        flat_weight: list[int] = []
+        previous: int | None = None
+        ray_weight = np.repeat(np.array(weights), reps).tolist()
+        for (i, j, kk), w in zip(index.tolist(), ray_weight, strict=True):
+            f = i * stride_x + j * stride_y + kk
+            if f != previous:
+                flat.append(f)
+                flat_weight.append(w)
+                previous = f
+        return flat, flat_weight
 
     def _carve(
         self,
@@ -284,7 +438,8 @@ class OccupancyMap:
         d = ends_v - o_v
         length = np.sqrt(np.einsum("ij,ij->i", d, d))
         ok = _where(length > 1e-9)
-        d, length, ends_v, hit, weight = d[ok], length[ok], ends_v[ok], hit[ok], weight[ok]
+        if ok.shape[0] < length.shape[0]:
+            d, length, ends_v, hit, weight = d[ok], length[ok], ends_v[ok], hit[ok], weight[ok]
         u = d / length[:, None]
         lo_a = np.full(3, 1e-3)
         hi_a = np.array(self.shape, dtype=float) - 1e-3
@@ -423,20 +578,21 @@ class OccupancyMap:
 
     def apply_update(self, touched: NDArray[np.intp], hit: NDArray[np.bool_]) -> None:
         """Apply one scan's outcome: ``touched`` flat voxel ids, ``hit`` True where hit."""
-        nz = self.shape[2]
         delta = np.where(hit, np.float32(L_HIT), np.float32(L_MISS))
         flat_l = self.logodds.reshape(-1)
-        flat_o = self.observed.reshape(-1)
         values = flat_l[touched]
         values += delta
-        np.clip(values, L_MIN, L_MAX, out=values)
+        # np.clip's arithmetic (maximum, then minimum) without its wrapper's overhead.
+        np.maximum(values, np.float32(L_MIN), out=values)
+        np.minimum(values, np.float32(L_MAX), out=values)
         if self.known is not None:
             values[self.known[touched]] = L_MAX
         flat_l[touched] = values
-        flat_o[touched] = True
-        # The floor is given (flat world); rays never clear it.
-        floor = touched[_where(touched % nz == 0)]
-        flat_l[floor] = L_MAX
+        self.observed.reshape(-1)[touched] = True
+        # The floor is given (flat world); rays never clear it. The whole layer is L_MAX
+        # before any update (every constructor and shift sets it), so resetting the layer is
+        # resetting the floor voxels touched, without finding them.
+        self.logodds[:, :, 0] = L_MAX
 
     def integrate_scan(
         self,
@@ -562,6 +718,7 @@ class OccupancyMap:
         other._scratch = np.zeros(self.size, dtype=np.uint8)
         other._ids = np.zeros(self.size, dtype=np.int32)
         other.last_update = None
+        other.band_layers = {}
         return other
 
 

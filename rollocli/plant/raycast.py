@@ -100,28 +100,36 @@ class BoxRaycaster:
         distance = np.sqrt(np.einsum("ij,ij->i", gap, gap))
         # A margin far above rounding, so that a pair skipped could never have won by an ulp.
         reach = distance * (1.0 + 1e-9) + 1e-9
-        dx_all = np.ascontiguousarray(d[:, 0])
-        dy_all = np.ascontiguousarray(d[:, 1])
+        d0_all = d[:, 0]
+        d1_all = d[:, 1]
+        # 1 / the direction in each box's frame, for every ray, once per distinct yaw (a course
+        # of walls has two to four): the same arithmetic as per box, on all rays at once.
+        inv_by_yaw: dict[tuple[float, float], tuple[NDArray[np.float64], ...]] = {}
         # fmin/fmax ignore the NaN of 0·inf (a ray parallel to and on a slab face).
         with np.errstate(divide="ignore", invalid="ignore"):
             inv_z = 1.0 / d[:, 2]
-            for b in np.argsort(distance, kind="stable"):
+            for b in np.argsort(distance, kind="stable").tolist():
                 if reach[b] > max_range_m:
                     break
                 rays = np.flatnonzero(best > reach[b])
                 if rays.shape[0] == 0:
                     continue
-                d0 = dx_all.take(rays)
-                d1 = dy_all.take(rays)
-                dx = cos[b] * d0 + sin[b] * d1
-                dy = -sin[b] * d0 + cos[b] * d1
-                near_x, far_x = _slab(ox[b], 1.0 / dx, half[b, 0])
-                near_y, far_y = _slab(oy[b], 1.0 / dy, half[b, 1])
+                key = (float(cos[b]), float(sin[b]))
+                inv = inv_by_yaw.get(key)
+                if inv is None:
+                    inv = (
+                        1.0 / (cos[b] * d0_all + sin[b] * d1_all),
+                        1.0 / (-sin[b] * d0_all + cos[b] * d1_all),
+                    )
+                    inv_by_yaw[key] = inv
+                near_x, far_x = _slab(ox[b], inv[0].take(rays), half[b, 0])
+                near_y, far_y = _slab(oy[b], inv[1].take(rays), half[b, 1])
                 near_z, far_z = _slab(rel[b, 2], inv_z.take(rays), half[b, 2])
-                t_near = np.fmax(np.fmax(near_x, near_y), near_z)
                 t_far = np.fmin(np.fmin(far_x, far_y), far_z)
-                hit = (t_far >= t_near) & (t_far >= 0.0)
-                t = np.where(hit, np.maximum(t_near, 0.0), np.inf)
+                # A hit when the exit is at or past both the entry and the origin, at the later
+                # of the two: t_far >= max(t_near, 0) is (t_far >= t_near) & (t_far >= 0).
+                t = np.maximum(np.fmax(np.fmax(near_x, near_y), near_z), 0.0)
+                t = np.where(t_far >= t, t, np.inf)
                 best[rays] = np.minimum(best.take(rays), t)
         return best
 
