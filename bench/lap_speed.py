@@ -1,13 +1,13 @@
 """Benchmark: one full lap of the test course with the whole stack, as real-time factor on one core.
 
-Run: ``python bench/lap_speed.py [--seed 0] [--only "obstacles in"]``. For each of the paper's
-three experiments (``rollo sim test_course`` with the obstacles out, in — the hybrid lap: lidar,
-mapping, A* at 2 Hz, primitives at 10 Hz — and fly-only) it prints the simulated time, the CPU
-time of this process (``time.process_time``: other load on the machine does not count, although
-a loaded machine still slows a process through shared caches), their ratio (the real-time factor
-on one core; issue 10's target for the hybrid lap is ≥ 10×), the outcome and energy (so that a
-speed change can be checked to leave the run bit for bit alone), and the CPU milliseconds per
-simulated second of each scheduler task, largest first.
+Run: ``python bench/lap_speed.py [--seed 0] [--only "obstacles in"] [--repeat N]``. For each of
+the paper's three experiments (``rollo sim test_course`` with the obstacles out, in — the hybrid
+lap: lidar, mapping, A* at 2 Hz, primitives at 10 Hz — and fly-only) it prints the simulated time,
+the CPU time of this process (``time.process_time``: other load on the machine does not count,
+although a loaded machine still slows a process through shared caches), their ratio (the
+real-time factor on one core; issue 10's target for the hybrid lap is ≥ 10×), the outcome and
+energy (so that a speed change can be checked to leave the run bit for bit alone), and the CPU
+milliseconds per simulated second of each scheduler task, largest first.
 """
 
 from __future__ import annotations
@@ -59,22 +59,40 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--only", choices=sorted(EXPERIMENTS), default=None)
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=1,
+        help="run each lap N times and keep the least CPU, in all and per task (the machine's "
+        "other load only ever adds to a process's CPU time)",
+    )
     args = parser.parse_args()
     profile = load_profile()
     for name, overrides in EXPERIMENTS.items():
         if args.only is not None and name != args.only:
             continue
         mission = load_mission("test_course", **overrides)  # type: ignore[arg-type]
-        with _TimedScheduler() as timed:
-            cpu0 = time.process_time()
-            result = run_mission(profile, mission, seed=args.seed)
-            cpu = time.process_time() - cpu0
+        cpus: list[float] = []
+        least: dict[str, float] = {}
+        for _ in range(max(1, args.repeat)):
+            with _TimedScheduler() as timed:
+                cpu0 = time.process_time()
+                result = run_mission(profile, mission, seed=args.seed)
+                cpus.append(time.process_time() - cpu0)
+            for task, spent in timed.spent.items():
+                least[task] = min(least.get(task, spent), spent)
+        cpu = min(cpus)
+        runs = (
+            ""
+            if len(cpus) == 1
+            else f" (least of {len(cpus)} runs: " + ", ".join(f"{c:.2f}" for c in cpus) + " s)"
+        )
         print(
             f"{name}: {result.time_s:.1f} s simulated in {cpu:.2f} s CPU = "
             f"{result.time_s / cpu:.2f}x real time on one core ({result.outcome.value}, "
-            f"{result.takeoffs} take-offs, {result.energy_j!r} J)"
+            f"{result.takeoffs} take-offs, {result.energy_j!r} J){runs}"
         )
-        shares = sorted(timed.spent.items(), key=lambda kv: -kv[1])
+        shares = sorted(least.items(), key=lambda kv: -kv[1])
         print(
             "  CPU ms per simulated second: "
             + ", ".join(f"{task} {1e3 * s / result.time_s:.1f}" for task, s in shares if s > 0)
