@@ -69,39 +69,40 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
         return _walled(np.full(m.shape, np.inf, dtype=np.float32), walls)
     res = m.resolution_m
     nz = m.shape[2]
-    d = np.full(m.shape, np.inf, dtype=np.float32)
+    # Layer-major (nz, nx, ny) copies: each layer is then contiguous for the transform, the
+    # comparisons and the copies (a layer of the (nx, ny, nz) grid is strided by nz).
+    obstacle_t = np.ascontiguousarray(obstacle.transpose(2, 0, 1))
+    d = np.full(obstacle_t.shape, np.inf, dtype=np.float32)
     previous = -1
     # The last view's layers of this grid: a layer whose obstacles did not change since keeps
     # its transform (the map changes only where the vehicle scanned in the last half second).
+    # Neither array is written after this call, so the views themselves are kept.
     kept = m.band_layers
     fresh: dict[int, tuple[NDArray[np.bool_], NDArray[np.float32]]] = {}
-    for k in np.flatnonzero(obstacle.any(axis=(0, 1))).tolist():
-        layer = obstacle[:, :, k]
+    for k in np.flatnonzero(obstacle_t.reshape(nz, -1).any(axis=1)).tolist():
+        layer = obstacle_t[k]
         old = kept.get(k)
-        if previous >= 0 and np.array_equal(layer, obstacle[:, :, previous]):
-            d[:, :, k] = d[:, :, previous]  # walls: the same section layer after layer
+        if previous >= 0 and np.array_equal(layer, obstacle_t[previous]):
+            d[k] = d[previous]  # walls: the same section layer after layer
         elif old is not None and np.array_equal(layer, old[0]):
-            d[:, :, k] = old[1]
+            d[k] = old[1]
         else:
             dk = distance_transform_edt(~layer, sampling=res)
-            d[:, :, k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
-        fresh[k] = (layer.copy(), d[:, :, k].copy())
-        previous = int(k)
+            d[k] = np.where(layer, 0.0, np.maximum(dk - 0.5 * res, 0.0))
+        fresh[k] = (layer, d[k])
+        previous = k
     kept.clear()
     kept.update(fresh)
     # Layers a cylinder centred in layer k overlaps: |z_k' - z_k| < half_height + res/2.
     # The walls are the same in every layer: the band's minimum of them is themselves.
     reach = max(0, math.ceil(half_height_m / res - 0.5 - 1e-9))
-    if reach == 0 or nz == 1:
-        return _walled(d, walls)
-    size = 2 * reach + 1
-    return _walled(
-        np.asarray(
-            minimum_filter1d(d, size=min(size, 2 * nz - 1), axis=2, mode="constant", cval=np.inf),
+    if reach > 0 and nz > 1:
+        size = 2 * reach + 1
+        d = np.asarray(
+            minimum_filter1d(d, size=min(size, 2 * nz - 1), axis=0, mode="constant", cval=np.inf),
             dtype=np.float32,
-        ),
-        walls,
-    )
+        )
+    return np.ascontiguousarray(_walled(np.ascontiguousarray(d.transpose(1, 2, 0)), walls))
 
 
 @dataclass(frozen=True)
