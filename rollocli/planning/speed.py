@@ -93,6 +93,14 @@ class SpeedLimits:
             where a wall is within ``steering_clearance_m``: on open floor the best primitive
             points at the goal and there is little to correct.
         steering_clearance_m: see ``steering_w``.
+        steering_thrust_n: the least collective the rolling law holds while it steers, or None
+            (``steering_w`` instead). The adaptive law's yaw term holds, for a steering
+            correction, the thrust whose rotor drag torque gives ``I_zz`` times its arc yaw
+            acceleration (control/rolling.py, 5.0 N with the bundled profile, above the 4 N
+            floor); on a real floor the follower always corrects a little, and runs hold it on
+            every straight (``bench/energy_phases.py``). The mission estimate gives it and sets
+            ``steering_w`` to 0: it is the controller's own rule, where ``steering_w`` was
+            fitted to a course; the speeds do not depend on either.
         corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
             ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
             of heading change ([calibrated] on the test course, obstacles out,
@@ -121,6 +129,7 @@ class SpeedLimits:
     corner_lead_m: float = 0.3
     steering_w: float = 10.0
     steering_clearance_m: float = 1.0
+    steering_thrust_n: float | None = None
     corner_j_per_rad: float = 351.0
     corner_s_per_rad: float = 0.7
     corner_sharp_rad: float = math.radians(45.0)
@@ -197,14 +206,16 @@ def rolling_power_w(
     speed_m_s: float,
     thrust_mode: str | None = None,
     accel_m_s2: float = 0.0,
+    least_thrust_n: float | None = None,
 ) -> float:
     """Electrical power of rolling straight at a speed, W (the plant's model).
 
     Fixed thrust holds ``thrust.fixed_n``. Adaptive thrust holds what the rolling law's force rule
     asks (in steady rolling the integrator carries resistance and drag, and the rule adds the
     resistance again), ``margin (m |a| + 2 C_rr m g + c_d v²) / (sin θ_max + C_rr cos θ_max)``,
-    never below the floor; ``accel_m_s2`` is the speeding up or braking. Both in ground effect at
-    the hub height, rotors evenly loaded.
+    never below the floor (nor ``least_thrust_n``, when given: the thrust a steering correction
+    holds, :attr:`SpeedLimits.steering_thrust_n`); ``accel_m_s2`` is the speeding up or
+    braking. Both in ground effect at the hub height, rotors evenly loaded.
     """
     thrust = profile.controller.rolling.thrust
     mode = thrust_mode or thrust.mode
@@ -217,7 +228,8 @@ def rolling_power_w(
         force = (m * abs(accel_m_s2) + 2.0 * c_rr * m * GRAVITY_M_S2 + drag) / (
             math.sin(limit) + c_rr * math.cos(limit)
         )
-        collective = min(max(thrust.margin * force, thrust.floor_n), thrust.fixed_n)
+        least = thrust.floor_n if least_thrust_n is None else max(thrust.floor_n, least_thrust_n)
+        collective = min(max(thrust.margin * force, least), thrust.fixed_n)
     hub = profile.wheels.radius_m + profile.frame.rotor_height_m
     return electrical_power_w(np.full(4, collective / 4.0), np.full(4, hub), profile)
 
@@ -351,6 +363,7 @@ def rolling_speed_plan(
     least_turn_deg: float = 20.0,
     end_speed_m_s: float = 0.0,
     start_heading_rad: float | None = None,
+    start_arc_error_rad: float = 0.0,
 ) -> RollingSpeedPlan:
     """Choose the rolling speed of each stretch between corners and add up time and energy.
 
@@ -373,6 +386,10 @@ def rolling_speed_plan(
             start), or None: a first segment more than ``least_turn_deg`` off it begins with a
             turn on the spot (the follower turns on the spot past that from rest), priced by
             :func:`rollocli.power.turns.best_spot_turn`.
+        start_arc_error_rad: of that start turn, the share within this of the first segment is
+            rolled as an arc, not turned on the spot: the arc follower turns on the spot only
+            while the heading error to its carrot is past ``ArcFollowing.max_error_rad``
+            (control/setpoint.py), then rolls the rest (0: the whole turn on the spot).
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -433,6 +450,7 @@ def rolling_speed_plan(
     # Time and energy: each segment at its speed, ramping to the corners' caps at a_b.
     a = limits.braking_m_s2
     steer = limits.steering_w
+    steer_n = limits.steering_thrust_n
     time_s = energy_j = spot_j = 0.0
     for k, (length, v) in enumerate(zip(lengths, speeds, strict=True)):
         v_in = 0.0 if k == 0 else min(v, corner_cap[k - 1])
@@ -444,8 +462,8 @@ def rolling_speed_plan(
         z_in, z_out = z_in * scale, z_out * scale
         t, ramps = _segment_time_s(float(length) - z_in - z_out, float(v), v_in, v_out, a)
         extra = steer if walled[k] else 0.0
-        cruise = rolling_power_w(profile, float(v), thrust_mode)
-        ramp = rolling_power_w(profile, float(v), thrust_mode, accel_m_s2=a)
+        cruise = rolling_power_w(profile, float(v), thrust_mode, least_thrust_n=steer_n)
+        ramp = rolling_power_w(profile, float(v), thrust_mode, accel_m_s2=a, least_thrust_n=steer_n)
         energy_j += cruise * (t - ramps) + ramp * ramps + extra * t
         for z, v_c in ((z_in, v_in), (z_out, v_out)):
             if z > 0.0 and v_c > 0.0:
@@ -453,7 +471,8 @@ def rolling_speed_plan(
                 # it rolls the zone at the mean of the corner's speed and the cruise speed.
                 t_z = z / (0.5 * (v_c + float(v)))
                 t += t_z
-                energy_j += (rolling_power_w(profile, v_c, thrust_mode) + steer) * t_z
+                p_c = rolling_power_w(profile, v_c, thrust_mode, least_thrust_n=steer_n)
+                energy_j += (p_c + steer) * t_z
         time_s += t
     for k, theta in enumerate(corner):
         sharp = theta >= limits.corner_sharp_rad
@@ -468,9 +487,10 @@ def rolling_speed_plan(
     start_turn = 0.0
     if start_heading_rad is not None and len(heading):
         off = abs((float(heading[0]) - start_heading_rad + math.pi) % (2.0 * math.pi) - math.pi)
-        if off >= math.radians(least_turn_deg):
-            turn = best_spot_turn(profile, off)
-            start_turn = off
+        spot_part = off - max(start_arc_error_rad, 0.0)
+        if off >= math.radians(least_turn_deg) and spot_part > 0.0:
+            turn = best_spot_turn(profile, spot_part)
+            start_turn = spot_part
             time_s += turn.time_s
             energy_j += turn.energy_j
             spot_j += turn.energy_j

@@ -1,0 +1,156 @@
+"""The mission estimate prices what the vehicle does, by the controller's and pipeline's rules.
+
+Hand-derived values: the take-off ramp's duration, a climb in place at the cascade's vertical
+speed cap, a level hop's speed trapezoid, the descent's mean thrust from the touch-down's
+momentum, the goal tolerance cut; and the controller itself for the steering thrust.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from numpy.testing import assert_allclose
+
+from rollocli.autonomy.estimate import (
+    TAKEOFF_LAG_S,
+    _cut_short,
+    _fly,
+    _pieces,
+    descent_power_w,
+    estimate_mission,
+    steering_thrust_n,
+    takeoff_s,
+)
+from rollocli.autonomy.pipeline import FLIGHT_ACCEL_M_S2, AutonomyOptions
+from rollocli.config import load_mission, load_profile
+from rollocli.control.rolling import RollingController
+from rollocli.control.takeoff import TakeoffShape
+from rollocli.planning import HybridPath
+from rollocli.power.rotor import electrical_power_w
+from rollocli.vehicle import Mode
+
+PROFILE = load_profile()
+OPTIONS = AutonomyOptions()
+
+
+def test_a_takeoff_lasts_its_ramp_half_its_climb_at_the_rate_and_the_z_loops_lag() -> None:
+    mode = PROFILE.controller.mode
+    climb = mode.takeoff_clearance_m - PROFILE.wheels.radius_m  # 0.3 m from the wheels
+    ramp = TakeoffShape().ramp_s
+    t, rate = takeoff_s(PROFILE)
+    # The ramp covers rate·T/2 = 0.25 m; the rest at the full rate.
+    assert climb > mode.takeoff_climb_rate_m_s * ramp / 2.0
+    assert_allclose(t, ramp / 2.0 + climb / mode.takeoff_climb_rate_m_s + TAKEOFF_LAG_S)
+    assert_allclose(rate, mode.takeoff_climb_rate_m_s)
+    # A clearance reached within the ramp: c = r t² / (2 T).
+    low = dataclasses.replace(mode, takeoff_clearance_m=PROFILE.wheels.radius_m + 0.1)
+    short = dataclasses.replace(
+        PROFILE, controller=dataclasses.replace(PROFILE.controller, mode=low)
+    )
+    t, rate = takeoff_s(short)
+    t_ramp = math.sqrt(2.0 * 0.1 * ramp / mode.takeoff_climb_rate_m_s)
+    assert_allclose(t, t_ramp + TAKEOFF_LAG_S)
+    assert_allclose(rate, mode.takeoff_climb_rate_m_s * t_ramp / ramp)
+
+
+def _level(x0: float, x1: float, z: float, step: float = 0.2) -> list[list[float]]:
+    n = round((x1 - x0) / step)
+    return [[x0 + k * step, 0.0, z] for k in range(n + 1)]
+
+
+def test_a_level_hop_flies_the_speed_trapezoid_into_its_landing_spot() -> None:
+    # 1.2 m level, from rest: shorter than v²/a (1.31 m at 1.4 m/s), so a triangle:
+    # 2 √(L / a); the landing is asked for 8 cm short, and braking begins 0.2 s early.
+    pts = np.array(_level(0.0, 1.2, 0.75))
+    t, end, _, _ = _fly(pts, pts[0], np.zeros(3), 1.4, PROFILE, True, None, OPTIONS)
+    triangle = 2.0 * math.sqrt((1.2 - OPTIONS.landing_distance_m) / FLIGHT_ACCEL_M_S2)
+    assert triangle - 0.1 <= t <= triangle + 0.4
+    assert abs(end[0] - 1.2) < OPTIONS.landing_distance_m + 1e-9
+    assert_allclose(end[2], 0.75, atol=1e-9)
+
+
+def test_a_climb_in_place_costs_its_height_at_the_cascades_vertical_speed_cap() -> None:
+    # A 1 m taller stack straight up, then the same level flight: one more metre at
+    # max_velocity_z_m_s (1 m/s; the hop's cruise is faster), i.e. about one more second.
+    vz = PROFILE.controller.flying.max_velocity_z_m_s
+
+    def flight(top_m: float) -> float:
+        stack = [[0.0, 0.0, 0.55 + 0.2 * k] for k in range(round((top_m - 0.55) / 0.2) + 1)]
+        pts = np.array(stack + _level(0.0, 2.0, top_m)[1:])
+        start = np.array([0.0, 0.0, 0.5])
+        t, end, _, _ = _fly(
+            pts, start, np.array([0.0, 0.0, 1.0]), 1.4, PROFILE, True, None, OPTIONS
+        )
+        assert_allclose(end[2], top_m, atol=0.05)
+        return t
+
+    extra = flight(2.15) - flight(1.15)
+    assert 0.9 / vz <= extra <= 1.2 / vz
+    # The search prices the same metre at 30° primitives at 0.6 m/s: 3.3 s.
+    assert extra < 1.0 / (0.6 * math.sin(math.radians(30.0))) / 2.0
+
+
+def test_a_descent_holds_the_weight_less_the_touchdowns_momentum() -> None:
+    hover = electrical_power_w(np.full(4, PROFILE.weight_n / 4.0), None, PROFILE)
+    avionics = PROFILE.power.avionics_w
+    assert_allclose(descent_power_w(PROFILE, 1e9), hover, rtol=1e-9)
+    m, v_td = PROFILE.mass.total_kg, PROFILE.controller.mode.landing_descent_rate_m_s
+    for t in (0.5, 0.8, 2.0):
+        # Momentum theory: rotor power ∝ thrust^1.5.
+        share = (1.0 - m * v_td / (PROFILE.weight_n * t)) ** 1.5
+        assert_allclose(descent_power_w(PROFILE, t) - avionics, (hover - avionics) * share)
+
+
+def test_the_steering_thrust_is_what_the_rolling_law_holds_for_a_small_correction() -> None:
+    law = RollingController(PROFILE, thrust_mode="adaptive")
+    # Steady rolling (no acceleration, no pitch error), a 10° heading correction.
+    held = law.adaptive_thrust_n(0.0, yaw_error_rad=math.radians(10.0))
+    assert_allclose(
+        max(steering_thrust_n(PROFILE), PROFILE.controller.rolling.thrust.floor_n), held
+    )
+
+
+def test_a_stretch_ends_where_it_first_comes_within_the_tolerance_of_its_end() -> None:
+    line = np.array([[0.0, 0.0, 0.2], [3.0, 0.0, 0.2]])
+    assert_allclose(_cut_short(line, 0.3)[-1], [2.7, 0.0, 0.2])
+    # A loop starting beside its end: cut where it enters the circle for good.
+    loop = np.array([[0.1, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0], [0.0, 0.0]])
+    cut = _cut_short(loop, 0.3)
+    assert len(cut) == 5
+    assert_allclose(cut[-1], [0.0, 0.3])
+    assert len(_cut_short(np.array([[0.0, 0.0], [0.1, 0.0]]), 0.3)) == 1
+
+
+def _path(nodes: list[tuple[float, float, float, Mode]]) -> HybridPath:
+    return HybridPath(nodes, 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0, 0)
+
+
+def test_a_rolling_goal_is_passed_through_unless_the_next_leg_takes_off() -> None:
+    r, f = Mode.ROLLING, Mode.FLYING
+    a = _path([(0, 0, 0.2, r), (1, 0, 0.2, r)])
+    b = _path([(1, 0, 0.2, r), (1, 1, 0.2, r)])
+    hop = _path(
+        [(1, 0, 0.2, r), (1, 0.5, 0.2, r), (1, 0.5, 0.75, f), (1, 1, 0.75, f), (1, 1, 0.2, r)]
+    )
+    through = _pieces([a, b])
+    assert len(through) == 1
+    assert through[0].ends_at_goal
+    assert through[0].final
+    stop = _pieces([a, hop])
+    assert [len(p.nodes) for p in stop] == [2, 1, 2, 1]
+    assert stop[0].ends_at_goal
+    assert not stop[0].final
+    assert stop[1].after is not None
+    assert stop[2].before == stop[1].nodes[-1]
+    assert stop[2].after == stop[3].nodes[0]
+
+
+def test_the_estimate_of_a_hop_adds_its_flight_to_its_rolling() -> None:
+    estimate = estimate_mission(load_mission("hop_obstacle"), PROFILE)
+    assert estimate.takeoffs == 1
+    rolled = sum(r.energy_j for r in estimate.rolling)
+    assert_allclose(estimate.energy_j, rolled + estimate.flight_energy_j)
+    # Take-off, the trapezoid over the ≈ 1.2 m hop, descent and hold: 3–5 s in the air.
+    assert 3.0 < estimate.flight_time_s < 5.0
