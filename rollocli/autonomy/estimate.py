@@ -50,8 +50,8 @@ from rollocli.autonomy.pipeline import (
 )
 from rollocli.config import Mission, Profile
 from rollocli.config.envelope import VehicleEnvelope
-from rollocli.control.rolling import ARC_YAW_ACCEL_RAD_S2
-from rollocli.control.setpoint import SPOT_TURN_ERROR_RAD, ArcFollowing
+from rollocli.control.rolling import ARC_YAW_ACCEL_RAD_S2, FORCE_ACCEL_CAP_M_S2
+from rollocli.control.setpoint import ArcFollowing
 from rollocli.control.takeoff import TakeoffShape
 from rollocli.planning import EnergyModel, HybridPath
 from rollocli.planning.speed import RollingSpeedPlan, rolling_speed_plan
@@ -180,7 +180,9 @@ def estimate_mission(
     limits = dataclasses.replace(
         rolling_limits(mission, profile),
         steering_thrust_n=steering_thrust_n(profile),
+        steering_moment_n_m=profile.mass.izz_kg_m2 * ARC_YAW_ACCEL_RAD_S2,
         steering_w=0.0,
+        ramp_accel_m_s2=FORCE_ACCEL_CAP_M_S2,
     )
     view = _mission_view(mission, profile, boxes_known)
     options = AutonomyOptions()
@@ -226,7 +228,6 @@ def estimate_mission(
                     clearance_m=lateral_clearance_m(view, pts).tolist(),
                     end_speed_m_s=end_speed,
                     start_heading_rad=heading,
-                    start_arc_error_rad=SPOT_TURN_ERROR_RAD,
                 )
                 rolling.append(plan)
                 seg = pts[-1, :2] - pts[-2, :2]
@@ -308,6 +309,21 @@ TAKEOFF_LAG_S = 0.25
 #: the steepness past which it climbs or descends in place instead (``climb_in_place``).
 PRIMITIVE_ELEVATION_DEG = 30.0
 IN_PLACE_ELEVATION_DEG = 60.0
+#: No flight the estimate flies lasts longer (s): a bound on its steps whatever the profile.
+FLIGHT_LIMIT_S = 600.0
+
+
+def _trapezoid_s(length_m: float, cruise_m_s: float, accel_m_s2: float) -> float:
+    """Time to cover ``length_m`` from rest to rest, speeding up and braking at ``accel_m_s2``.
+
+    The closed form of a level flight's speed trapezoid (``Autonomy._flying_speed`` without its
+    lag and margin), which :func:`_fly` reproduces step by step: the check on it.
+    """
+    if length_m <= 0.0:
+        return 0.0
+    if length_m >= cruise_m_s**2 / accel_m_s2:
+        return length_m / cruise_m_s + cruise_m_s / accel_m_s2
+    return 2.0 * math.sqrt(length_m / accel_m_s2)
 
 
 def takeoff_s(profile: Profile, shape: TakeoffShape | None = None) -> tuple[float, float]:
@@ -445,9 +461,8 @@ def _fly(
     heading: float | None = None
     t = 0.0
     # Far more than any flight takes: a run that never ends (it cannot, on a clear path) stops.
-    limit_s = 10.0 + 4.0 * float(tail[0] + np.abs(np.diff(pts[:, 2])).sum()) / min(
-        cruise_m_s, vz_max
-    )
+    way_m = float(tail[0] + np.abs(np.diff(pts[:, 2])).sum())
+    limit_s = min(10.0 + 4.0 * way_m / max(min(cruise_m_s, vz_max), 1e-2), FLIGHT_LIMIT_S)
     while t < limit_s:
         window = pts[i : i + 4 * options.nodes_ahead + 2]
         i += int(np.argmin(np.linalg.norm(window - p, axis=1)))

@@ -29,7 +29,8 @@ from rollocli.power.rotor import electrical_power_w
 __all__ = ["EnergyModel", "VehicleEnvelope"]
 
 
-#: The steepest flying primitive of the local planner (``LocalPlannerOptions.elevations_deg``).
+#: The steepest slanting flying primitive of the local planner
+#: (``LocalPlannerOptions.elevations_deg``; it also climbs straight up, see ``climb_j``).
 FLIGHT_CLIMB_ELEVATION_DEG = 30.0
 
 
@@ -111,12 +112,15 @@ class EnergyModel:
         return abs(angle_rad) / self.turn_rate_rad_s
 
     def climb_j(self, dz_m: float) -> float:
-        """Energy of climbing ``dz_m`` in flight (hover power over the climb time).
+        """The search's price of climbing ``dz_m`` in flight (hover power over a climb time).
 
-        In flight the local planner climbs along its primitives, at most
-        :data:`FLIGHT_CLIMB_ELEVATION_DEG` up at the flying speed, so the climb rate is the
-        lesser of that and the take-off's (a hop through the 0.95 m window climbs 0.25 m after
-        its take-off in about a second, not the take-off's 0.25 s).
+        At :data:`FLIGHT_CLIMB_ELEVATION_DEG` up at the search's flying speed, or the take-off's
+        rate if less: 0.3 m/s for a hybrid run's hops, 0.15 m/s flying only. Since the flying
+        primitives climb in place (``LocalPlannerOptions.climb_in_place``) the vehicle climbs at
+        up to the cascade's ``max_velocity_z_m_s`` (1 m/s), so this over-prices a climb about
+        3 times. It stays the search's price because the hop decisions (issue 10: no take-off
+        with the obstacles out) were set with it; what a run spends on a climb is the mission
+        estimate's business (:func:`rollocli.autonomy.estimate.estimate_mission` flies it).
         """
         rate = min(
             self.climb_rate_m_s,

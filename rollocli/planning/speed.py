@@ -28,6 +28,7 @@ Pure numpy; the planners call :func:`rolling_speed_plan` on a path's rolling nod
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -101,6 +102,15 @@ class SpeedLimits:
             every straight (``bench/energy_phases.py``). The mission estimate gives it and sets
             ``steering_w`` to 0: it is the controller's own rule, where ``steering_w`` was
             fitted to a course; the speeds do not depend on either.
+        steering_moment_n_m: the yaw moment held with it (``I_zz`` times the arc yaw
+            acceleration): the mixer loads two rotors more and two less, which costs more than
+            the even load (:func:`rolling_power_w`; 87 W measured on straights at 5.0 N against
+            78 W evenly loaded).
+        ramp_accel_m_s2: the acceleration the adaptive law's force rule reads while the speed
+            ramps, or None (``braking_m_s2``, the ramp's own). The follower asks a new speed as
+            a step, so the velocity loop's output saturates at the law's cap
+            (``FORCE_ACCEL_CAP_M_S2``, 0.5 m/s²) while the vehicle speeds up or brakes at
+            ``braking_m_s2``; the mission estimate gives the cap.
         corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
             ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
             of heading change ([calibrated] on the test course, obstacles out,
@@ -130,6 +140,8 @@ class SpeedLimits:
     steering_w: float = 10.0
     steering_clearance_m: float = 1.0
     steering_thrust_n: float | None = None
+    steering_moment_n_m: float = 0.0
+    ramp_accel_m_s2: float | None = None
     corner_j_per_rad: float = 351.0
     corner_s_per_rad: float = 0.7
     corner_sharp_rad: float = math.radians(45.0)
@@ -172,9 +184,25 @@ def cruise_speed_m_s(
     cap = min(limits.cap_m_s, limits.stopping_cap_m_s())
     if limits.fixed_m_s is not None:
         return min(limits.fixed_m_s, cap)
-    grid = np.linspace(0.05, max(cap, 0.05), 40)
-    per_m = [rolling_power_w(profile, float(v), thrust_mode) / v for v in grid]
+    grid, per_m = _per_metre_grid(profile, thrust_mode, cap)
     return float(grid[int(np.argmin(per_m))])
+
+
+@functools.lru_cache(maxsize=64)
+def _per_metre_grid(
+    profile: Profile, thrust_mode: str | None, cap_m_s: float
+) -> tuple[Floats, Floats]:
+    """The speeds the least-J/m search tries up to a cap, and each one's J/m (read-only).
+
+    Cached: every replan (2 Hz) plans each rolling stretch's speeds over the same 40 speeds,
+    and the power model is pure (``python -m cProfile -m rollocli sim test_course``: 5 188 calls
+    of :func:`rolling_power_w` in a hybrid lap, 4 520 of them for this grid).
+    """
+    grid = np.linspace(0.05, max(cap_m_s, 0.05), 40)
+    per_m = np.array([rolling_power_w(profile, float(v), thrust_mode) / v for v in grid])
+    grid.flags.writeable = False
+    per_m.flags.writeable = False
+    return grid, per_m
 
 
 #: A hop's speed must fit accelerating and braking at this rate into the hop (m/s²): 0.15 g, a
@@ -207,6 +235,7 @@ def rolling_power_w(
     thrust_mode: str | None = None,
     accel_m_s2: float = 0.0,
     least_thrust_n: float | None = None,
+    yaw_moment_n_m: float = 0.0,
 ) -> float:
     """Electrical power of rolling straight at a speed, W (the plant's model).
 
@@ -215,7 +244,9 @@ def rolling_power_w(
     resistance again), ``margin (m |a| + 2 C_rr m g + c_d v²) / (sin θ_max + C_rr cos θ_max)``,
     never below the floor (nor ``least_thrust_n``, when given: the thrust a steering correction
     holds, :attr:`SpeedLimits.steering_thrust_n`); ``accel_m_s2`` is the speeding up or
-    braking. Both in ground effect at the hub height, rotors evenly loaded.
+    braking. Both in ground effect at the hub height, rotors evenly loaded, or with
+    ``yaw_moment_n_m`` held as the mixer holds a yaw moment: two rotors up and two down by
+    ``M / (4 k_m)`` (rotor power goes as thrust^1.5, so an uneven load costs more).
     """
     thrust = profile.controller.rolling.thrust
     mode = thrust_mode or thrust.mode
@@ -231,7 +262,10 @@ def rolling_power_w(
         least = thrust.floor_n if least_thrust_n is None else max(thrust.floor_n, least_thrust_n)
         collective = min(max(thrust.margin * force, least), thrust.fixed_n)
     hub = profile.wheels.radius_m + profile.frame.rotor_height_m
-    return electrical_power_w(np.full(4, collective / 4.0), np.full(4, hub), profile)
+    quarter = collective / 4.0
+    delta = min(abs(yaw_moment_n_m) / (4.0 * profile.rotors.drag_torque_per_thrust_m), quarter)
+    thrusts = np.array([quarter + delta, quarter + delta, quarter - delta, quarter - delta])
+    return electrical_power_w(thrusts, np.full(4, hub), profile)
 
 
 @dataclass(frozen=True)
@@ -363,7 +397,6 @@ def rolling_speed_plan(
     least_turn_deg: float = 20.0,
     end_speed_m_s: float = 0.0,
     start_heading_rad: float | None = None,
-    start_arc_error_rad: float = 0.0,
 ) -> RollingSpeedPlan:
     """Choose the rolling speed of each stretch between corners and add up time and energy.
 
@@ -386,10 +419,6 @@ def rolling_speed_plan(
             start), or None: a first segment more than ``least_turn_deg`` off it begins with a
             turn on the spot (the follower turns on the spot past that from rest), priced by
             :func:`rollocli.power.turns.best_spot_turn`.
-        start_arc_error_rad: of that start turn, the share within this of the first segment is
-            rolled as an arc, not turned on the spot: the arc follower turns on the spot only
-            while the heading error to its carrot is past ``ArcFollowing.max_error_rad``
-            (control/setpoint.py), then rolls the rest (0: the whole turn on the spot).
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -437,8 +466,7 @@ def rolling_speed_plan(
             zone[k] = (arc_in + limits.corner_lead_m, arc_in)
 
     # The least-J/m speed within each segment's cap.
-    grid = np.linspace(0.05, max(cap, 0.05), 40)
-    per_m = np.array([rolling_power_w(profile, float(v), thrust_mode) / v for v in grid])
+    grid, per_m = _per_metre_grid(profile, thrust_mode, cap)
     speeds = np.empty(len(lengths))
     for k in range(len(lengths)):
         if limits.fixed_m_s is not None:
@@ -451,6 +479,8 @@ def rolling_speed_plan(
     a = limits.braking_m_s2
     steer = limits.steering_w
     steer_n = limits.steering_thrust_n
+    steer_m = limits.steering_moment_n_m if steer_n is not None else 0.0
+    ramp_a = a if limits.ramp_accel_m_s2 is None else limits.ramp_accel_m_s2
     time_s = energy_j = spot_j = 0.0
     for k, (length, v) in enumerate(zip(lengths, speeds, strict=True)):
         v_in = 0.0 if k == 0 else min(v, corner_cap[k - 1])
@@ -462,8 +492,17 @@ def rolling_speed_plan(
         z_in, z_out = z_in * scale, z_out * scale
         t, ramps = _segment_time_s(float(length) - z_in - z_out, float(v), v_in, v_out, a)
         extra = steer if walled[k] else 0.0
-        cruise = rolling_power_w(profile, float(v), thrust_mode, least_thrust_n=steer_n)
-        ramp = rolling_power_w(profile, float(v), thrust_mode, accel_m_s2=a, least_thrust_n=steer_n)
+        cruise = rolling_power_w(
+            profile, float(v), thrust_mode, least_thrust_n=steer_n, yaw_moment_n_m=steer_m
+        )
+        ramp = rolling_power_w(
+            profile,
+            float(v),
+            thrust_mode,
+            accel_m_s2=ramp_a,
+            least_thrust_n=steer_n,
+            yaw_moment_n_m=steer_m,
+        )
         energy_j += cruise * (t - ramps) + ramp * ramps + extra * t
         for z, v_c in ((z_in, v_in), (z_out, v_out)):
             if z > 0.0 and v_c > 0.0:
@@ -471,7 +510,9 @@ def rolling_speed_plan(
                 # it rolls the zone at the mean of the corner's speed and the cruise speed.
                 t_z = z / (0.5 * (v_c + float(v)))
                 t += t_z
-                p_c = rolling_power_w(profile, v_c, thrust_mode, least_thrust_n=steer_n)
+                p_c = rolling_power_w(
+                    profile, v_c, thrust_mode, least_thrust_n=steer_n, yaw_moment_n_m=steer_m
+                )
                 energy_j += (p_c + steer) * t_z
         time_s += t
     for k, theta in enumerate(corner):
@@ -487,10 +528,9 @@ def rolling_speed_plan(
     start_turn = 0.0
     if start_heading_rad is not None and len(heading):
         off = abs((float(heading[0]) - start_heading_rad + math.pi) % (2.0 * math.pi) - math.pi)
-        spot_part = off - max(start_arc_error_rad, 0.0)
-        if off >= math.radians(least_turn_deg) and spot_part > 0.0:
-            turn = best_spot_turn(profile, spot_part)
-            start_turn = spot_part
+        if off >= math.radians(least_turn_deg):
+            turn = best_spot_turn(profile, off)
+            start_turn = off
             time_s += turn.time_s
             energy_j += turn.energy_j
             spot_j += turn.energy_j

@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-import functools
 import itertools
-from typing import TYPE_CHECKING
-
-import pytest
 
 from rollocli.autonomy.estimate import estimate_mission
 from rollocli.config import load_mission, load_profile
 from rollocli.config.envelope import VehicleEnvelope
 from rollocli.vehicle import Mode
-
-if TYPE_CHECKING:
-    from rollocli.simulation.mission import MissionResult
 
 PROFILE = load_profile()
 ENVELOPE = VehicleEnvelope.from_profile(PROFILE)
@@ -65,34 +58,18 @@ def test_fly_through_a_window_level() -> None:
     assert nodes[-1][3] is Mode.ROLLING  # lands again to roll to the goal
 
 
-@functools.cache
-def _window_run() -> MissionResult:
-    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
-
-    return run_mission(PROFILE, load_mission("window"), seed=1)
-
-
-def test_sim_flies_through_the_window() -> None:
+def test_sim_flies_through_the_window_and_spends_what_it_planned() -> None:
     # The whole stack on the plant: the wall below and above the window is solid, so reaching
     # the goal without a collision means the vehicle went through the 1.0 m opening.
-    result = _window_run()
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    result = run_mission(PROFILE, load_mission("window"), seed=1)
     assert result.outcome.value == "goal_reached"
     assert result.collisions == 0
     assert result.takeoffs == 1
     assert result.per_mode["flying"].distance_m > 1.0
     assert result.per_mode["rolling"].distance_m > 3.0
-    # Near its plan (the 10 % claim is the strict xfail below).
-    assert result.predicted_energy_j is not None
-    assert abs(result.energy_j / result.predicted_energy_j - 1.0) < 0.15
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="the estimate flies the climb to the window's level in place and then level at once; "
-    "the run overshoots the level by ~0.14 m (the z loop's lag after the take-off's 1 m/s) and "
-    "starts forward ~0.5 s later: +12 % (h2-estimate note)",
-)
-def test_the_window_hop_spends_what_it_planned_within_10_percent() -> None:
-    result = _window_run()
+    # A single hop's energy as planned (the take-off ramp, the climb in place to the window's
+    # level, level flight, descent, landed hold, the rolling stretches), within 10 %.
     assert result.predicted_energy_j is not None
     assert abs(result.energy_j / result.predicted_energy_j - 1.0) < 0.10

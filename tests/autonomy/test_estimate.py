@@ -18,6 +18,7 @@ from rollocli.autonomy.estimate import (
     _cut_short,
     _fly,
     _pieces,
+    _trapezoid_s,
     descent_power_w,
     estimate_mission,
     steering_thrust_n,
@@ -66,9 +67,23 @@ def test_a_level_hop_flies_the_speed_trapezoid_into_its_landing_spot() -> None:
     pts = np.array(_level(0.0, 1.2, 0.75))
     t, end, _, _ = _fly(pts, pts[0], np.zeros(3), 1.4, PROFILE, True, None, OPTIONS)
     triangle = 2.0 * math.sqrt((1.2 - OPTIONS.landing_distance_m) / FLIGHT_ACCEL_M_S2)
+    assert_allclose(
+        _trapezoid_s(1.2 - OPTIONS.landing_distance_m, 1.4, FLIGHT_ACCEL_M_S2), triangle
+    )
     assert triangle - 0.1 <= t <= triangle + 0.4
     assert abs(end[0] - 1.2) < OPTIONS.landing_distance_m + 1e-9
     assert_allclose(end[2], 0.75, atol=1e-9)
+
+
+def test_a_long_level_flight_cruises_between_its_ramps() -> None:
+    # 4 m at a 1.4 m/s cruise: L / v + v / a, to the goal's tolerance (it ends there).
+    pts = np.array(_level(0.0, 4.0, 1.0))
+    t, end, v, _ = _fly(pts, pts[0], np.zeros(3), 1.4, PROFILE, False, 0.3, OPTIONS)
+    assert abs(4.0 - end[0] - 0.3) < 0.15
+    expected = _trapezoid_s(3.7, 1.4, FLIGHT_ACCEL_M_S2)
+    # Ends within the tolerance still moving (braking from √(2 a 0.3) ≈ 0.95 m/s): a bit early.
+    assert expected - 0.6 <= t <= expected + 0.2
+    assert 0.5 < float(np.linalg.norm(v)) < 1.4
 
 
 def test_a_climb_in_place_costs_its_height_at_the_cascades_vertical_speed_cap() -> None:
@@ -154,3 +169,31 @@ def test_the_estimate_of_a_hop_adds_its_flight_to_its_rolling() -> None:
     assert_allclose(estimate.energy_j, rolled + estimate.flight_energy_j)
     # Take-off, the trapezoid over the ≈ 1.2 m hop, descent and hold: 3–5 s in the air.
     assert 3.0 < estimate.flight_time_s < 5.0
+
+
+def test_a_steering_moment_loads_two_rotors_up_and_two_down() -> None:
+    # Rotor power ∝ T^1.5: a yaw moment M at collective T moves ±M/(4 k_m) per rotor, i.e. a
+    # share u = M / (k_m T) of each quarter, and costs ((1 + u)^1.5 + (1 − u)^1.5) / 2 times
+    # the even load. The steering correction's moment at its own thrust is u = YAW_SHARE.
+    from rollocli.planning.speed import rolling_power_w  # noqa: PLC0415
+    from rollocli.power.turns import YAW_SHARE  # noqa: PLC0415
+
+    thrust = steering_thrust_n(PROFILE)
+    moment = PROFILE.mass.izz_kg_m2 * 0.4
+    avionics = PROFILE.power.avionics_w
+    even = rolling_power_w(PROFILE, 0.6, least_thrust_n=thrust) - avionics
+    loaded = rolling_power_w(PROFILE, 0.6, least_thrust_n=thrust, yaw_moment_n_m=moment) - avionics
+    u = moment / (PROFILE.rotors.drag_torque_per_thrust_m * thrust)
+    assert_allclose(u, YAW_SHARE)
+    assert_allclose(loaded, even * ((1 + u) ** 1.5 + (1 - u) ** 1.5) / 2.0)
+    # 5.0 N steering on the bundled vehicle: ≈ 86 W, as runs draw on straights (85-92 W).
+    assert 82.0 < loaded + avionics < 90.0
+
+
+def test_the_least_energy_speed_grid_is_the_power_model_itself() -> None:
+    from rollocli.planning.speed import _per_metre_grid, rolling_power_w  # noqa: PLC0415
+
+    grid, per_m = _per_metre_grid(PROFILE, None, 0.6)
+    assert not per_m.flags.writeable
+    direct = np.array([rolling_power_w(PROFILE, float(v)) / v for v in grid])
+    assert np.array_equal(per_m, direct)  # bit-identical: the cache only remembers
