@@ -69,7 +69,7 @@ def test_sim_flies_through_the_window_and_spends_what_it_planned() -> None:
     assert result.takeoffs == 1
     assert result.per_mode["flying"].distance_m > 1.0
     assert result.per_mode["rolling"].distance_m > 3.0
-    # A single hop's energy as planned (climb, level flight, descent, landed hold, the rolling
-    # stretches' starts and stops), within 10 %.
+    # A single hop's energy as planned (the take-off ramp, the climb in place to the window's
+    # level, level flight, descent, landed hold, the rolling stretches), within 10 %.
     assert result.predicted_energy_j is not None
     assert abs(result.energy_j / result.predicted_energy_j - 1.0) < 0.10
