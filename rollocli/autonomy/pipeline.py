@@ -22,6 +22,7 @@ from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
 from rollocli.control.setpoint import ArcFollowing, rolling_follow
+from rollocli.control.takeoff import TakeoffShape, stopping_speed_m_s
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
@@ -409,6 +410,9 @@ class Autonomy:
         self._fly_speed_m_s: float | None = None
         self._cruise_m_s = flight_cruise_m_s(mission, profile)
         self._transition_ahead = False
+        #: The highest the vehicle's centre may go where it is (m, world z): the lowest obstacle
+        #: over its disc on the map less its half height (:meth:`_top_z_m`); inf before a plan.
+        self._top_z_m = math.inf
         self.recovery = Recovery(self)  # backs a stuck vehicle out (autonomy/recovery.py)
 
     # --- scheduling -------------------------------------------------------------------------
@@ -690,6 +694,9 @@ class Autonomy:
         if goal is None or path is None:
             return
         p = np.asarray(est.p_world_m, dtype=float)
+        self._top_z_m = self._top_z_at(p)
+        if mode in (Mode.ROLLING, Mode.TAKING_OFF):
+            self._limit_takeoff_room(p)
         # Reached?
         flat = np.linalg.norm(goal[:2] - p[:2])
         if flat < self.mission.tolerance_m and mode in (Mode.ROLLING, Mode.FLYING):
@@ -747,7 +754,9 @@ class Autonomy:
                 # What the flight starts from once the take-off ends, until the next local plan:
                 # the climb going on at the take-off's rate (a hold here would brake the climb
                 # to a stop and pull the vehicle back down to where this plan saw it).
-                climb = np.array([0.0, 0.0, self.profile.controller.mode.takeoff_climb_rate_m_s])
+                # It is capped as the take-off's own climb is, by the room left above.
+                rate = min(self.profile.controller.mode.takeoff_climb_rate_m_s, self._climb_cap(p))
+                climb = np.array([0.0, 0.0, rate])
                 self._setpoint = MotionSetpoint(
                     t_s, p, climb, np.zeros(3), yaw, None, False, Mode.FLYING
                 )
@@ -820,6 +829,10 @@ class Autonomy:
         direction = end - p
         if mode is Mode.ROLLING:
             direction[2] = 0.0
+        else:
+            aim = self._flight_aim(p, goal_m)
+            if aim is not None:
+                direction = aim - p
         norm = float(np.linalg.norm(direction))
         if norm < 1e-6:
             # The stop primitive won (everything else is near a collision): brake here, and
@@ -874,6 +887,107 @@ class Autonomy:
         speed, accel = self._flying_speed(p, goal_m)
         yaw = math.atan2(u[1], u[0]) if math.hypot(u[0], u[1]) > 0.3 else None
         return MotionSetpoint(t_s, p, speed * u, accel * u, yaw, None, False, mode)
+
+    def _flight_aim(
+        self, p: NDArray[np.float64], goal_m: NDArray[np.float64]
+    ) -> NDArray[np.float64] | None:
+        """Where the flight heads when the path's own course is clear, else None (a primitive).
+
+        The local goal when the straight line to it is clear (:meth:`_flight_line_clear`), else
+        the farthest flying node of the path ahead, nearer than the local goal, to which it is;
+        None when none is. The flying follower then heads there, as the rolling follower pursues
+        the path (:meth:`_path_ahead`), rather than for the chosen primitive's end. In a tight
+        place (a 1.2 m ceiling over a 0.6 m wall, h5's seed 51) every primitive is near a
+        collision and their ends are all about as far from a local goal 0.2 m away: the winner
+        swung 180° from one cycle to the next at the hop's speed, the vehicle went unstable
+        (50° of tilt) and hit the corridor's wall; or it flew on at the hop's speed below the
+        path's level into the wall it was to pass over. The primitives still steer round what
+        the map's view does not hold.
+        """
+        if self._flight_line_clear(p, goal_m):
+            return goal_m
+        path = self.progress.path
+        if path is None:
+            return None
+        i = self.progress.path_index
+        for node in reversed(path.nodes[i + 1 : i + self.options.nodes_ahead]):
+            if node[3] is not Mode.FLYING:
+                continue
+            target = np.array(node[:3], dtype=float)
+            if self._flight_line_clear(p, target):
+                return target
+        return None
+
+    def _flight_line_clear(self, p: NDArray[np.float64], goal_m: NDArray[np.float64]) -> bool:
+        """Whether every point of the straight line from ``p`` to ``goal_m`` (every half voxel)
+        holds the flight envelope on the accumulated map (the global plan's view)."""
+        view = self._view
+        if view is None:
+            return False
+        m = view.occupancy
+        d = goal_m - p
+        n = max(math.ceil(float(np.linalg.norm(d)) / (0.5 * m.resolution_m)), 1)
+        pts = p[None, :] + np.linspace(0.0, 1.0, n + 1)[:, None] * d[None, :]
+        idx = m.index_of(pts)
+        if not bool(np.all(m.contains_index(idx))):
+            return False
+        free = view.flight_distance_m[idx[:, 0], idx[:, 1], idx[:, 2]]
+        return bool(float(np.min(free)) >= self.envelope.flying_radius_m)
+
+    # --- the room above ---------------------------------------------------------------------
+
+    def _top_z_at(self, p: NDArray[np.float64]) -> float:
+        """The highest the vehicle's centre may go over ``p`` (m, world z; see the module).
+
+        The lowest occupied voxel of the accumulated map above the centre's voxel, among the
+        columns whose centres lie within the envelope's radius of ``p`` (the disc the props
+        sweep), less the envelope's half height; the map's top, less the same, when there is
+        none (the planners never put a flight node higher). Unobserved voxels do not count.
+        """
+        m = self.mapper.global_map
+        res = m.resolution_m
+        nx, ny, nz = m.shape
+        r = self.envelope.radius_m
+        lo = np.floor((p[:2] - r - m.origin_m[:2]) / res).astype(int)
+        hi = np.floor((p[:2] + r - m.origin_m[:2]) / res).astype(int) + 1
+        i0, j0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+        i1, j1 = min(int(hi[0]), nx), min(int(hi[1]), ny)
+        k0 = max(int(np.floor((p[2] - m.origin_m[2]) / res)) + 1, 1)
+        top = m.origin_m[2] + nz * res
+        if i0 >= i1 or j0 >= j1 or k0 >= nz:
+            return float(top - self.envelope.half_height_m)
+        xs = m.origin_m[0] + (np.arange(i0, i1) + 0.5) * res
+        ys = m.origin_m[1] + (np.arange(j0, j1) + 0.5) * res
+        disc = np.hypot(xs[:, None] - p[0], ys[None, :] - p[1]) <= r
+        occ = m.observed[i0:i1, j0:j1, k0:] & (m.logodds[i0:i1, j0:j1, k0:] >= 0.0)
+        above = occ[disc].any(axis=0)
+        if above.any():
+            top = m.origin_m[2] + (k0 + int(np.argmax(above))) * res
+        return float(top - self.envelope.half_height_m)
+
+    def _climb_cap(self, p: NDArray[np.float64]) -> float:
+        """The fastest climb (m/s) from which the vehicle stops under :attr:`_top_z_m`.
+
+        The take-off ramp's rule (:func:`rollocli.control.takeoff.stopping_speed_m_s` with its
+        braking and lag), so a climb that the take-off has braked is not sped up again by the
+        flight that follows it: under a 1.2 m ceiling the take-off used to end at 1 m/s with
+        0.45 m left, and the climb set-point that followed it held 1 m/s (issue 10, J).
+        """
+        shape = TakeoffShape()
+        return stopping_speed_m_s(self._top_z_m - float(p[2]), shape.brake_m_s2, shape.lag_s)
+
+    def _limit_takeoff_room(self, p: NDArray[np.float64]) -> None:
+        """Hand the take-off ramp the room above this spot, as a down clearance (see takeoff.py).
+
+        The ramp measures the room left with the down sensor's clearance, so the room is given
+        in it: the clearance now plus the way up to :attr:`_top_z_m`.
+        """
+        ramp = self.controller.takeoff
+        down = self.vehicle.height_down()
+        if down is None or down.range_m is None or not math.isfinite(self._top_z_m):
+            ramp.limit_room(None)
+            return
+        ramp.limit_room(float(down.range_m) + self._top_z_m - float(p[2]))
 
     def _flying_speed(
         self, p: NDArray[np.float64], goal_m: NDArray[np.float64]
@@ -1031,11 +1145,25 @@ class Autonomy:
             dt = min(max(t_s - sp.t_s, 0.0), 1.0 / self.options.local_rate_hz)
             p_m = p_m + v_m_s * dt + 0.5 * sp.a_world_m_s2 * dt * dt
             v_m_s = v_m_s + sp.a_world_m_s2 * dt
+        a_m_s2 = sp.a_world_m_s2
+        if sp.mode is Mode.FLYING and not sp.velocity_only and estimate.valid:
+            # Under a ceiling, no faster upwards than stops under it (at the controller's rate:
+            # the room shrinks by 2 cm a cycle at 1 m/s), and never a position above it.
+            # The upward feed-forward too, where it would take the speed past the cap before
+            # the next plan (a flight speeding up along a steep primitive asks 1.5 m/s²).
+            cap = self._climb_cap(np.asarray(estimate.p_world_m, dtype=float))
+            if float(v_m_s[2]) > cap:
+                v_m_s = np.array([v_m_s[0], v_m_s[1], cap])
+            lag_s = TakeoffShape().lag_s
+            if float(a_m_s2[2]) > 0.0 and float(v_m_s[2]) + float(a_m_s2[2]) * lag_s > cap:
+                a_m_s2 = np.array([a_m_s2[0], a_m_s2[1], 0.0])
+            if float(p_m[2]) > self._top_z_m:
+                p_m = np.array([p_m[0], p_m[1], self._top_z_m])
         return MotionSetpoint(
             t_s,
             p_m,
             v_m_s,
-            sp.a_world_m_s2,
+            a_m_s2,
             sp.yaw_rad,
             sp.yaw_rate_rad_s,
             sp.velocity_only,

@@ -88,6 +88,11 @@ class HybridController:
         """The rolling law."""
         return self._rolling
 
+    @property
+    def takeoff(self) -> TakeoffRamp:
+        """The take-off ramp (the autonomy hands it the room above: ``limit_room``)."""
+        return self._takeoff
+
     def request_takeoff(self) -> None:
         """Ask to fly (executed on the next update)."""
         self._modes.request_takeoff()

@@ -21,6 +21,16 @@ which ramps the upward velocity limit from the value that gives zero thrust over
   needs the take-off's upward speed to climb to a window, time out (issue 15's note).
 
 A take-off that starts in the air (a landing turned back) is not capped: the ceiling would drop it.
+
+**Under a ceiling** the climb is braked by the room that is measured, not towards a fixed height:
+the autonomy hands the ramp the down clearance its centre must stay under at the take-off spot
+(:meth:`TakeoffRamp.limit_room`, from the map: the lowest obstacle above the vehicle's disc less
+its half height), and the climb rate is capped at :func:`stopping_speed_m_s` of the room left, the
+speed from which the flying cascade, lagging :attr:`TakeoffShape.lag_s` behind its set-point, stops
+in that room at :attr:`TakeoffShape.brake_m_s2`. Under an open sky nothing changes (the window
+climbs that a fixed braking height starved keep the full rate); under a 1.2 m ceiling the take-off
+no longer arrives at its end height at 1 m/s with 0.45 m left (issue 10, failure J). The pipeline
+caps its own climb set-points in flight with the same function.
 """
 
 from __future__ import annotations
@@ -36,7 +46,7 @@ from rollocli.control.flying import FlyingSetpoint
 from rollocli.errors import ConfigError
 from rollocli.vehicle import AttitudeTarget
 
-__all__ = ["TakeoffRamp", "TakeoffShape", "profile_with_hover"]
+__all__ = ["TakeoffRamp", "TakeoffShape", "profile_with_hover", "stopping_speed_m_s"]
 
 
 @dataclass(frozen=True)
@@ -46,10 +56,30 @@ class TakeoffShape:
     Attributes:
         ramp_s: the throttle ceiling rises from hover to its top over this time.
         max_accel_m_s2: the ceiling's top, as the upward acceleration it allows above hover.
+        brake_m_s2: under a ceiling, the climb slows so as to stop in the room left braking at
+            this rate (the cascade's z velocity loop, kp 4 /s, tracks 1 m/s² with 0.25 m/s of
+            error; it brakes at about 2 m/s² when asked for more).
+        lag_s: how long the vehicle goes on climbing at its speed before the braking bites
+            (the z velocity loop's time constant, 1 / kp = 0.25 s, and the rotors' lag).
     """
 
     ramp_s: float = 0.5
     max_accel_m_s2: float = 2.5
+    brake_m_s2: float = 1.0
+    lag_s: float = 0.3
+
+
+def stopping_speed_m_s(room_m: float, brake_m_s2: float, lag_s: float) -> float:
+    """The highest speed from which a vehicle stops within ``room_m`` (m/s; 0 with no room).
+
+    It goes on at its speed v for ``lag_s``, then brakes at ``brake_m_s2``:
+    ``v τ + v² / (2 a) = d``, so ``v = -a τ + √((a τ)² + 2 a d)``. With τ = 0 this is the
+    familiar ``√(2 a d)``.
+    """
+    if not room_m > 0.0 or brake_m_s2 <= 0.0:
+        return 0.0
+    a_tau = brake_m_s2 * max(lag_s, 0.0)
+    return -a_tau + math.sqrt(a_tau * a_tau + 2.0 * brake_m_s2 * room_m)
 
 
 class TakeoffRamp:
@@ -76,6 +106,7 @@ class TakeoffRamp:
         )
         self._t0_s: float | None = None
         self._from_ground = True
+        self._top_clearance_m: float | None = None
 
     @property
     def active(self) -> bool:
@@ -83,8 +114,28 @@ class TakeoffRamp:
         return self._t0_s is not None
 
     def reset(self) -> None:
-        """The take-off is over (or never began): the next one starts a new ramp."""
+        """The take-off is over (or never began): the next one starts a new ramp.
+
+        The room above is forgotten too: it was measured at this take-off's spot, and a stale
+        room elsewhere would stall a take-off under an open sky.
+        """
         self._t0_s = None
+        self._top_clearance_m = None
+
+    def limit_room(self, top_clearance_m: float | None) -> None:
+        """Keep the climb under a ceiling: the down clearance the centre must stay under, m.
+
+        ``top_clearance_m`` is the height above the take-off's surface that the vehicle's centre
+        may reach (the lowest obstacle over its disc less its half height); None: nothing above
+        is known. The autonomy sets it from its map while rolling towards a take-off and during
+        it; it holds until :meth:`reset`.
+        """
+        self._top_clearance_m = top_clearance_m
+
+    @property
+    def top_clearance_m(self) -> float | None:
+        """The room set by :meth:`limit_room` (None: not capped)."""
+        return self._top_clearance_m
 
     def _start(self, t_s: float, clearance_m: float | None) -> None:
         self._t0_s = t_s
@@ -96,10 +147,20 @@ class TakeoffRamp:
         sp: FlyingSetpoint,
         clearance_down_m: float | None,
     ) -> FlyingSetpoint:
-        """The take-off's set-point: ``sp``'s x, y and heading, z by velocity (see the module)."""
+        """The take-off's set-point: ``sp``'s x, y and heading, z by velocity (see the module).
+
+        ``clearance_down_m`` is the down sensor's clearance (None: no return); under a room set
+        by :meth:`limit_room` it measures the room left.
+        """
         if self._t0_s is None:
             self._start(t_s, clearance_down_m)
         speed = self._cfg.takeoff_climb_rate_m_s * self._rise(t_s)
+        top = self._top_clearance_m
+        if top is not None and clearance_down_m is not None:
+            shape = self.shape
+            speed = min(
+                speed, stopping_speed_m_s(top - clearance_down_m, shape.brake_m_s2, shape.lag_s)
+            )
         p = np.array(sp.p_world_m, dtype=float)
         p[2] = math.nan
         v = np.array(sp.v_world_m_s, dtype=float)

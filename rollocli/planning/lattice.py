@@ -5,13 +5,22 @@ Nodes sit on a regular x-y grid (``stride`` voxels apart, 0.2 m by default) in s
 * layer 0, **rolling**: on the support surface (node z = surface + wheel radius), feasible where the
   support map says the vehicle can roll (2-D distance to the nearest step or low-headroom column at
   least the rolling half-width);
-* layers 1…m, **flying**: one every ``vertical_stride`` voxels (0.2 m) from the take-off
+* layers 1…m, **flying**: one every ``vertical_stride`` voxels (0.1 m) from the take-off
   clearance up to the map's top, feasible where the vehicle's envelope, a flat cylinder
   (:class:`~rollocli.config.envelope.VehicleEnvelope`: radius 0.39 m, 0.45 m tall), fits: the
   horizontal distance to the nearest obstacle voxel within its height band is at least its radius
   (:func:`~rollocli.mapping.distance.band_distance_m`). A ceiling, a tunnel roof or a platform
   under the node is an obstacle, so a low tunnel forbids the flight layers there, and a window in
   a wall is passed at the layers that fit through it.
+
+**A vertical buffer.** A flight node where the cylinder one voxel higher or one voxel lower no
+longer fits (a ceiling or a wall top within 0.1 m of the envelope) weighs ``vertical_weight``
+more, as a node inside the horizontal buffer does. Layers every 0.1 m (not 0.2) let the search
+keep that buffer where there is room: under a 1.2 m ceiling over a 0.59 m wall (h5's generated
+seed 51) the only 0.2 m layer that fitted, 0.95 m, left 0.025 m of envelope under the ceiling, and
+one noisy voxel under it (the up sensor's hits) closed the gap for the replans; 0.85 m fits with
+a voxel to spare. Over a low obstacle the weight keeps the hop a voxel above it, as the 0.2 m
+layers happened to.
 
 Edges: 8-connected within a layer; vertical edges between consecutive flight layers (climb and
 descent); and between the ground node of a cell and the lowest flight layer at least
@@ -22,7 +31,8 @@ Edge costs are energy in joules, so A* minimises energy, not length:
 
 * in a layer: ``length × c_mode × (1 + (w_u + w_v) / 2)``, with ``c_mode = P_mode / v_mode`` (J/m)
   and a node weight ``w = k_obstacle · (1 - (d - r) / buffer)²`` inside the buffer (d the obstacle
-  distance, r the vehicle radius) plus ``unknown_weight`` if the node's voxel was never observed;
+  distance, r the vehicle radius), plus ``vertical_weight`` in flight without the vertical buffer,
+  plus ``unknown_weight`` if the node's voxel was never observed;
 * a climb between flight layers: hover power × Δz / climb rate × (1 + (w_u + w_v) / 2); a descent
   the same at the descent rate (what the vehicle spends changing height, hovering);
 * a take-off: hover power × climb time; a landing: hover power × (descent time + landed hold).
@@ -57,14 +67,16 @@ class LatticeOptions:
 
     Attributes:
         stride: lattice spacing in map voxels (2 at 0.1 m: nodes 0.2 m apart).
-        vertical_stride: flight layers every this many voxels (2: 0.2 m apart).
+        vertical_stride: flight layers every this many voxels (1: 0.1 m apart, see the module).
         flight_heights_m: world heights of the flight layers; None for every
             ``vertical_stride`` voxels (at voxel centres) from ``takeoff_clearance_m`` above
             the floor up to where the envelope's top meets the map's top. On the paper's course
-            (0.4 m obstacles, 1.5 m cover, a 0.45 m tall vehicle) that leaves 0.75, 0.95 and
-            1.15 m usable; through a 1.0 m window (0.6–1.6 m) 0.95–1.35 m.
+            (0.4 m obstacles, 1.5 m cover, a 0.45 m tall vehicle) that leaves 0.65–1.25 m
+            usable over the obstacles; through a 1.0 m window (0.6–1.6 m) 0.85–1.35 m.
         buffer_m: width beyond the vehicle radius in which the obstacle weight decays to 0.
         obstacle_weight: weight right at the vehicle radius (the edge costs up to 1 + this).
+        vertical_weight: weight of a flight node whose cylinder, moved one voxel up or down,
+            no longer fits (the vertical buffer, see the module).
         unknown_weight: weight of a node in never-observed space: unknown space is traversable at
             (1 + 0.5) × the energy of known free space by default.
         takeoff_clearance_m: a take-off ends at least this far above the surface (the profile's
@@ -73,10 +85,11 @@ class LatticeOptions:
     """
 
     stride: int = LATTICE_STRIDE  # the mission checks' passage rule assumes the same
-    vertical_stride: int = 2
+    vertical_stride: int = 1
     flight_heights_m: tuple[float, ...] | None = None
     buffer_m: float = 0.3
     obstacle_weight: float = 1.0
+    vertical_weight: float = 1.0
     unknown_weight: float = 0.5
     takeoff_clearance_m: float = 0.5
     max_step_m: float = 0.1
@@ -195,6 +208,12 @@ class Lattice:
             d3 = flight_d[ii, jj, k].astype(float)
             feasible[n] = d3 >= envelope.flying_radius_m
             w[n] = _weight(d3, envelope.flying_radius_m, options)
+            # The vertical buffer: the cylinder a voxel up and a voxel down (the map's top is
+            # no obstacle: a mission's ``height_m`` is where its map ends, not a roof).
+            up = flight_d[ii, jj, k + 1] if k + 1 < nz else d3
+            down = flight_d[ii, jj, k - 1]
+            tight = np.minimum(up, down) < envelope.flying_radius_m
+            w[n] += np.where(tight, options.vertical_weight, 0.0)
             w[n] += np.where(m.observed[ii, jj, k], 0.0, options.unknown_weight)
 
         # Take-off / landing: lowest flight layer high enough above the surface, with a clear

@@ -200,21 +200,21 @@ def test_a_plan_keeps_the_vehicle_inside_an_open_world(tmp_path: Path) -> None:
     assert all(0.0 + radius <= y <= 4.0 - radius for _, y, *_ in nodes)
 
 
+# Fixed by h1-ceiling (issue 10, J): the take-off and every climb are braked by the room the map
+# measures above (control/takeoff.py stopping_speed_m_s, pipeline.py _top_z_at); flight layers
+# every 0.1 m fly the gap at 0.85 m, a voxel under the ceiling (planning/lattice.py); the flight
+# heads along the path where its line is clear (pipeline.py _flight_aim). It used to hit the
+# ceiling after the take-off (0.025 m of envelope to spare at 0.95 m, 1 m/s at the take-off's end).
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason=(
-        "generated seed 51 (a 0.59 m wall under a 1.2 m ceiling): the plan flies over it at "
-        "0.95 m, 0.025 m of cylinder below the ceiling (no vertical buffer); the climb after "
-        "the take-off is still at 0.9 m/s at 0.95 m and hits the ceiling (sim seeds 0 and 1)"
-    ),
-)
-def test_the_sim_flies_a_low_gap_under_a_ceiling_without_hitting_it(tmp_path: Path) -> None:
+@pytest.mark.parametrize("sim_seed", [0, 1])
+def test_the_sim_flies_a_low_gap_under_a_ceiling_without_hitting_it(
+    tmp_path: Path, sim_seed: int
+) -> None:
     from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
 
     mission = load_mission(_generated(51).write(tmp_path))
     mission.check_against(PROFILE)
-    result = run_mission(PROFILE, mission, seed=0)
+    result = run_mission(PROFILE, mission, seed=sim_seed)
     assert result.collisions == 0
     assert result.outcome.value == "goal_reached"
+    assert result.takeoffs == 1

@@ -15,8 +15,14 @@ import pytest
 from rollocli.config import load_profile
 from rollocli.control import HybridController, MotionSetpoint
 from rollocli.control.flying import FlyingSetpoint
-from rollocli.control.takeoff import TakeoffRamp, profile_with_hover
+from rollocli.control.takeoff import (
+    TakeoffRamp,
+    TakeoffShape,
+    profile_with_hover,
+    stopping_speed_m_s,
+)
 from rollocli.errors import ConfigError
+from rollocli.geometry.shapes import Box
 from rollocli.simulation import SimSession
 from rollocli.vehicle import AttitudeTarget, Mode, StateEstimate
 
@@ -97,6 +103,61 @@ def test_profile_with_hover_scales_full_thrust_and_refuses_nonsense() -> None:
     for bad in (0.0, 1.0, float("nan")):
         with pytest.raises(ConfigError):
             profile_with_hover(PROFILE, bad)
+
+
+@pytest.mark.parametrize(
+    ("room_m", "brake_m_s2", "lag_s"), [(0.45, 1.0, 0.3), (0.05, 1.0, 0.3), (2.0, 2.5, 0.0)]
+)
+def test_the_stopping_speed_stops_in_the_room(
+    room_m: float, brake_m_s2: float, lag_s: float
+) -> None:
+    v = stopping_speed_m_s(room_m, brake_m_s2, lag_s)
+    # On at v for the lag, then braked at a: exactly the room.
+    assert v * lag_s + v * v / (2 * brake_m_s2) == pytest.approx(room_m, rel=1e-12)
+    if lag_s == 0.0:
+        assert v == pytest.approx((2 * brake_m_s2 * room_m) ** 0.5)
+    assert stopping_speed_m_s(0.0, brake_m_s2, lag_s) == 0.0
+    assert stopping_speed_m_s(-0.1, brake_m_s2, lag_s) == 0.0
+
+
+def test_the_climb_is_capped_by_the_room_left_and_the_room_is_forgotten_after() -> None:
+    ramp = TakeoffRamp(PROFILE)
+    sp = _flying_at(FLIGHT_Z_M)
+    rate = PROFILE.controller.mode.takeoff_climb_rate_m_s
+    shape = TakeoffShape()
+    ramp.setpoint(0.0, sp, R)
+    assert ramp.setpoint(1.0, sp, 0.4).v_world_m_s[2] == pytest.approx(rate)  # open sky
+    ramp.limit_room(0.7)  # the centre may rise to 0.7 m above the surface
+    want = stopping_speed_m_s(0.7 - 0.4, shape.brake_m_s2, shape.lag_s)
+    assert want < rate
+    assert ramp.setpoint(1.0, sp, 0.4).v_world_m_s[2] == pytest.approx(want)
+    assert ramp.setpoint(1.1, sp, 0.7).v_world_m_s[2] == 0.0
+    assert ramp.setpoint(1.1, sp, None).v_world_m_s[2] == pytest.approx(rate)  # no return
+    ramp.reset()
+    assert ramp.top_clearance_m is None
+    ramp.setpoint(2.0, sp, R)
+    assert ramp.setpoint(3.0, sp, 0.7).v_world_m_s[2] == pytest.approx(rate)
+
+
+def test_sim_take_off_under_a_low_ceiling_stops_under_it() -> None:
+    # A ceiling 0.845 m up: the envelope (0.225 m half height) may take its centre to 0.62 m.
+    # The take-off ends at 0.5 m of clearance, and at its 1 m/s it used to rise to 0.645 m,
+    # the wheels' tops (0.2 m above the centre) into the ceiling.
+    ceiling_m = 0.845
+    top_m = ceiling_m - 0.225
+    ceiling = Box((0.0, 0.0, ceiling_m + 0.05), (4.0, 4.0, 0.1), name="ceiling")
+    with SimSession(PROFILE, [ceiling], seed=1, initial_mode=Mode.ROLLING) as session:
+        session.controller.takeoff.limit_room(top_m)  # what the autonomy's map gives it
+
+        def source(t_s: float, estimate: StateEstimate, mode: Mode) -> MotionSetpoint:
+            return _hover_at(FLIGHT_Z_M)
+
+        session.control(source)
+        session.run(3.0)
+        a = session.trace.arrays()
+        modes = set(session.trace.mode)
+    assert "flying" in modes  # the take-off ended: the room holds its 0.5 m clearance
+    assert float(a["p_world_m"][:, 2].max()) < top_m
 
 
 def _peak_z(seed: int, controller_profile: object) -> tuple[float, float, set[str]]:
