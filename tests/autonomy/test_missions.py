@@ -138,7 +138,18 @@ def test_sim_hops_an_obstacle_and_lands(tmp_path: Path) -> None:
     assert doc["takeoffs"] == 1
     assert doc["collisions"] == 0
     assert doc["per_mode"]["flying"]["distance_m"] > 0.3
-    assert doc["per_mode"]["rolling"]["distance_m"] > 1.0
+    # It rolls before the hop and after it. Where the take-off begins is the planner's choice:
+    # with flight layers every 0.1 m and the vertical buffer (issue 10, J) the hop keeps a voxel
+    # over the box as sensed and takes off 0.2 m sooner (0.86 m rolled in all, was 1.06 m).
+    modes = read_run(tmp_path / "hop.mcap", topics=["/rollo/mode", "/rollo/state/truth"])
+    t_mode = np.asarray(modes.times_s("/rollo/mode"))
+    rolling = np.array([m["mode"] == "rolling" for m in modes.messages("/rollo/mode")])
+    t_truth = np.asarray(modes.times_s("/rollo/state/truth"))
+    x_m = np.array([m["p_world_m"][0] for m in modes.messages("/rollo/state/truth")])
+    t_takeoff = t_mode[np.argmin(rolling)]
+    t_landed = t_mode[len(rolling) - np.argmin(rolling[::-1])]
+    assert x_m[np.searchsorted(t_truth, t_takeoff)] > 0.15  # from x = 0; the box at 1.2–1.4 m
+    assert x_m[-1] - x_m[np.searchsorted(t_truth, t_landed)] > 0.4
     # The map is recorded about once a second as a foxglove.VoxelGrid; the box is in it.
     run = read_run(tmp_path / "hop.mcap", topics=["/rollo/map"])
     maps = run.messages("/rollo/map")
