@@ -155,6 +155,20 @@ class RollingController:
         self._reverse = reverse_when_behind
         self.thrust_mode: Literal["fixed", "adaptive"] = thrust_mode or self._gains.thrust.mode
         self._release_s = thrust_release_s
+        t = self._gains.thrust
+        #: The yaw acceleration an arc gets at most, rad/s²: what the floor thrust's drag torque
+        #: gives the heading when the pitch loop takes its whole share, 1 / margin, of the
+        #: rotors' room (the force and pitch rules hold thrust for that share): on an arc the
+        #: thrust is then never raised for yaw. See :meth:`adaptive_thrust_n`.
+        #: Measured (obstacles out, seeds 40–45): 0.4 rad/s² held 5 N on every arc and lagged
+        #: into turns on the spot anyway; this, 0.15 rad/s², rolls the course at 336 J/m
+        #: against 396, with fewer turns on the spot (the heading no longer overshoots).
+        self.arc_yaw_accel_rad_s2 = (
+            profile.rotors.drag_torque_per_thrust_m
+            * t.floor_n
+            * max(1.0 - 1.0 / t.margin, 0.0)
+            / profile.mass.izz_kg_m2
+        )
         self.reset()
 
     def reset(self) -> None:
@@ -253,6 +267,8 @@ class RollingController:
         on_spot = setpoint.yaw_rad is not None and not tracking
         yaw_rate_d = setpoint.yaw_rate_rad_s
         arc_accel = setpoint.arc_yaw_accel_rad_s2
+        if arc_accel is not None:
+            arc_accel = min(arc_accel, self.arc_yaw_accel_rad_s2)
         if (
             self.thrust_mode == "adaptive"
             and arc_accel is not None
@@ -408,7 +424,9 @@ class RollingController:
           - rolling (an arc) both wheels roll forwards and their resistances cancel in yaw: the
             moment is the yaw PD's own demand ``|ψk_p e_ψ + ψk_d (ψ̇^d − ψ̇)|`` over the usable
             share of the authority ``YAW_SHARE · k_m``, capped at ``I_zz`` times the set-point's
-            ``arc_yaw_accel_rad_s2`` (the follower's arcs), or without one at
+            ``arc_yaw_accel_rad_s2`` (the follower's arcs; :meth:`update` passes the lesser of
+            it and :attr:`arc_yaw_accel_rad_s2`, so on an arc this term stays below the floor),
+            or without one at
             ``I_zz · ARC_YAW_ACCEL_RAD_S2`` while the error is a steering correction
             (≤ ``ARC_SMALL_ERROR_RAD``; a larger one is a corner to follow now);
             the follower rolls no arc tighter than half the track and a margin

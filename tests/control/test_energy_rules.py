@@ -35,13 +35,14 @@ def test_an_arc_turns_with_a_rate_profile_and_a_bounded_lead() -> None:
     # stops on the heading at that acceleration.
     prof = profile()
     law = RollingController(prof, thrust_mode="adaptive")
-    accel = 0.4
+    # The follower asks 0.4 rad/s² at most; the law gives an arc what the floor thrust holds.
+    accel = min(0.4, law.arc_yaw_accel_rad_s2)
     carrot = MotionSetpoint(
         0.0,
         np.array([0.5, math.sqrt(3) * 0.5, 0.2]),
         np.zeros(3),
         np.zeros(3),
-        arc_yaw_accel_rad_s2=accel,
+        arc_yaw_accel_rad_s2=0.4,
     )
     target = law.update(0.0, carrot, state((0.0, 0.0, 0.2), (0.3, 0.0, 0.0)))
     terms = law.last_terms
@@ -57,6 +58,27 @@ def test_an_arc_turns_with_a_rate_profile_and_a_bounded_lead() -> None:
     assert target.yaw_rate_rad_s is None
     assert law.last_terms is not None
     assert law.last_terms.yaw_desired_rad == pytest.approx(math.radians(60.0))
+
+
+def test_an_arc_turns_with_the_yaw_authority_the_floor_thrust_already_has() -> None:
+    # Hand-derived: k_m · floor · (1 − 1/margin) / I_zz = 0.016 · 4 · (1/3) / 0.14 rad/s².
+    prof = profile()
+    law = RollingController(prof, thrust_mode="adaptive")
+    assert law.arc_yaw_accel_rad_s2 == pytest.approx(0.016 * 4.0 / 3.0 / 0.14, rel=1e-12)
+    # A 60° error on an arc with nothing else to push: the thrust stays at the floor (the old
+    # rule held I_zz · 0.4 / (0.7 k_m) = 5 N for it), and the heading still turns that way.
+    carrot = MotionSetpoint(
+        0.0,
+        np.array([0.5, math.sqrt(3) * 0.5, 0.2]),
+        np.zeros(3),
+        np.zeros(3),
+        arc_yaw_accel_rad_s2=0.4,
+    )
+    law.update(0.0, carrot, state((0.0, 0.0, 0.2), (0.3, 0.0, 0.0)))
+    terms = law.last_terms
+    assert terms is not None
+    assert terms.thrust_n == pytest.approx(prof.controller.rolling.thrust.floor_n)
+    assert terms.yaw_desired_rad > 0.0
 
 
 def _landing(ctrl: HybridController, t_s: float, clearance: float) -> float:
