@@ -10,7 +10,11 @@ controller-rate trace into phases by what the vehicle did, not by what it was to
 * ``take-off``, ``landing`` (the landed hold included), ``flying`` (the hops).
 
 Prints per phase the time, energy, share of the run's energy, mean power and mean collective
-thrust, then the run's totals. The shares are what to attack first. Run:
+thrust, then what the mission estimate (``rollo plan``'s, on the map the run starts with) gives
+the same phase — ``rolling`` is straight, arc and stopped together, the estimate's rolling
+stretches without their turns on the spot — and the run's error against it, then the totals.
+The shares are what to attack first; the per-phase errors say which rule of the estimate is
+off. Run:
 ``nice -n 10 python bench/energy_phases.py [--mission test_course] [--seeds 1] [--no-obstacles]
 [--mobility hybrid|fly-only] [--jobs J]``; with several seeds it prints the mean per phase.
 """
@@ -24,11 +28,20 @@ from typing import Any, ClassVar
 import numpy as np
 
 import rollocli.simulation.mission as sim_mission
+from rollocli.autonomy.estimate import estimate_mission
 from rollocli.config import load_mission, load_profile
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.simulation.session import SimSession
 
 PHASES = ("straight", "arc", "spot turn", "stopped", "take-off", "landing", "flying")
+#: The estimate's phases (``MissionEstimate.phases``) and the run's phases each one prices.
+PLAN_PHASES = {
+    "rolling": ("straight", "arc", "stopped"),
+    "spot turn": ("spot turn",),
+    "take-off": ("take-off",),
+    "flying": ("flying",),
+    "landing": ("landing",),
+}
 MOVING_M_S = 0.08
 SPOT_RATE_RAD_S = 0.15
 ARC_RATE_RAD_S = 0.25
@@ -75,6 +88,7 @@ def one(job: tuple[str, int, dict[str, Any]]) -> dict[str, Any]:
     mission = load_mission(mission_name, **overrides)
     sim_mission.SimSession = _KeptSession  # type: ignore[attr-defined]
     r = sim_mission.run_mission(profile, mission, seed=seed)
+    plan = estimate_mission(mission, profile, boxes_known=False).phases
     kept = _KeptSession.last
     arrays, modes = kept["arrays"], kept["mode"]
     t = np.asarray(arrays["t_s"], dtype=float)
@@ -100,6 +114,7 @@ def one(job: tuple[str, int, dict[str, Any]]) -> dict[str, Any]:
         "collisions": r.collisions,
         "predicted_j": r.predicted_energy_j,
         "per": per,
+        "plan": {name: list(plan.get(name, (0.0, 0.0))) for name in PLAN_PHASES},
     }
 
 
@@ -152,6 +167,23 @@ def main() -> None:
     dist = sum(r["distance_m"] for r in runs) / n
     time_s = sum(r["time_s"] for r in runs) / n
     print(f"{'total':10s} {time_s:8.1f} {total:9.0f}  {total / dist:.0f} J/m")
+    print(
+        f"\n{'phase':10s} {'run s':>7s} {'plan s':>7s} {'run J':>8s} {'plan J':>8s} "
+        f"{'run/plan':>9s}"
+    )
+    for name, members in PLAN_PHASES.items():
+        run_s = sum(r["per"][m]["time_s"] for r in runs for m in members) / n
+        run_j = sum(r["per"][m]["energy_j"] for r in runs for m in members) / n
+        plan_s = sum(r["plan"][name][0] for r in runs) / n
+        plan_j = sum(r["plan"][name][1] for r in runs) / n
+        err = f"{100 * (run_j - plan_j) / plan_j:+8.0f}%" if plan_j > 0 else f"{'-':>9s}"
+        print(f"{name:10s} {run_s:7.1f} {plan_s:7.1f} {run_j:8.0f} {plan_j:8.0f} {err}")
+    plan_total = sum(sum(j for _, j in r["plan"].values()) for r in runs) / n
+    plan_time = sum(sum(t for t, _ in r["plan"].values()) for r in runs) / n
+    print(
+        f"{'total':10s} {time_s:7.1f} {plan_time:7.1f} {total:8.0f} {plan_total:8.0f} "
+        f"{100 * (total - plan_total) / plan_total:+8.0f}%"
+    )
 
 
 if __name__ == "__main__":

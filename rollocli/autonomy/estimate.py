@@ -10,8 +10,10 @@ controller's own rules, not by the search's costs (those price decisions, at nom
   take-off spot, still rolling; at the mission's ``tolerance_m`` from the last goal, where the
   run ends (braking as the follower does towards it); at the tolerance from an intermediate goal
   that the next leg leaves by air (the vehicle holds there), else on through the goal;
-* a stretch after a landing or a stop starts from rest, turning on the spot from the heading it
-  arrived with when the way on is more than a corner's least turn off it;
+* a stretch after a landing or a stop starts from rest, turning from the heading it arrived
+  with when the way on is more than a corner's least turn off it; like a corner with no room
+  for an arc, that turn is on the spot only past the follower's arc limit (70°), the rest rolled
+  as an arc out of it (``SpeedLimits.spot_arc_rad``);
 * a flight: the take-off's throttle and climb ramp (control/takeoff.py) up to the take-off
   clearance, then the flight flown by the pipeline's rules (:func:`_fly`: the local goal a few
   nodes ahead, primitives at most 30° steep or straight up and down, the speed trapezoid braking
@@ -28,7 +30,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,9 +74,13 @@ class MissionEstimate:
     Attributes:
         legs: the planned legs, goal to goal.
         energy_j, time_s: the whole mission as the vehicle will do it (see the module).
-        turn_rad: the heading change rolled on the spot.
+        turn_rad: the heading change of the turns from rest and of the corners with no room
+            for an arc (the follower rolls up to its 70° arc limit of each as an arc).
         rolling: the rolling stretches' speed plans.
         flight_energy_j, flight_time_s: the flights' share, take-offs and landings included.
+        phases: (time s, energy J) per phase: ``rolling`` (turns on the spot excluded),
+            ``spot turn``, ``take-off``, ``flying`` and ``landing`` (its landed hold included),
+            as ``bench/energy_phases.py`` splits a run by what the vehicle did.
     """
 
     legs: list[HybridPath]
@@ -84,6 +90,7 @@ class MissionEstimate:
     rolling: tuple[RollingSpeedPlan, ...] = ()
     flight_energy_j: float = 0.0
     flight_time_s: float = 0.0
+    phases: Mapping[str, tuple[float, float]] = dataclasses.field(default_factory=dict)
 
     @property
     def takeoffs(self) -> int:
@@ -183,6 +190,7 @@ def estimate_mission(
         steering_moment_n_m=profile.mass.izz_kg_m2 * ARC_YAW_ACCEL_RAD_S2,
         steering_w=0.0,
         ramp_accel_m_s2=FORCE_ACCEL_CAP_M_S2,
+        spot_arc_rad=ArcFollowing().max_error_rad,
     )
     view = _mission_view(mission, profile, boxes_known)
     options = AutonomyOptions()
@@ -197,6 +205,7 @@ def estimate_mission(
     braking = ArcFollowing().braking_m_s2
     rolling: list[RollingSpeedPlan] = []
     flight_j = flight_s = 0.0
+    air = {"take-off": [0.0, 0.0], "flying": [0.0, 0.0], "landing": [0.0, 0.0]}
     heading: float | None = mission.start_yaw_rad
     ground_z = mission.start_p_world_m[2] + profile.wheels.radius_m
     # Where the vehicle stopped at a goal (within the tolerance, short of it), and its velocity
@@ -241,7 +250,7 @@ def estimate_mission(
             takeoff_from = ground_z  # flying only: the mission starts on the ground
         landing_on = piece.after[2] if piece.after is not None else None
         at_goal = piece.ends_at_goal and landing_on is None
-        j, s, xy_heading, end = _flight(
+        j, s, xy_heading, end, parts = _flight(
             pts,
             profile,
             energy.flying_power_w,
@@ -255,11 +264,26 @@ def estimate_mission(
         )
         flight_j += j
         flight_s += s
+        for name, (t_part, j_part) in parts.items():
+            air[name][0] += t_part
+            air[name][1] += j_part
         if xy_heading is not None:
             heading = xy_heading
         if at_goal:
             resume = end
     turn = sum(float(r.corner_rad[r.spot_turn].sum()) + r.start_turn_rad for r in rolling)
+    spot = (
+        float(sum(r.spot_time_s for r in rolling)),
+        float(sum(r.spot_energy_j for r in rolling)),
+    )
+    phases = {
+        "rolling": (
+            float(sum(r.time_s for r in rolling)) - spot[0],
+            float(sum(r.energy_j for r in rolling)) - spot[1],
+        ),
+        "spot turn": spot,
+        **{name: (t_part, j_part) for name, (t_part, j_part) in air.items()},
+    }
     return MissionEstimate(
         legs,
         flight_j + sum(r.energy_j for r in rolling),
@@ -268,6 +292,7 @@ def estimate_mission(
         tuple(rolling),
         flight_j,
         flight_s,
+        phases,
     )
 
 
@@ -369,8 +394,16 @@ def _flight(
     options: AutonomyOptions,
     resume_v: NDArray[np.float64] | None = None,
     clear: Callable[[NDArray[np.float64]], bool] | None = None,
-) -> tuple[float, float, float | None, tuple[NDArray[np.float64], NDArray[np.float64]]]:
+) -> tuple[
+    float,
+    float,
+    float | None,
+    tuple[NDArray[np.float64], NDArray[np.float64]],
+    dict[str, tuple[float, float]],
+]:
     """Energy, time, final x-y heading and end (position, velocity) of a run of flying nodes.
+
+    Also (time s, energy J) of its ``take-off``, ``flying`` and ``landing`` (hold included).
 
     Args:
         pts: (M, 3) the run's flying nodes (after a stop at a goal, from where it stopped).
@@ -387,12 +420,14 @@ def _flight(
     """
     time_s = 0.0
     energy_j = 0.0
+    parts = {"take-off": (0.0, 0.0), "flying": (0.0, 0.0), "landing": (0.0, 0.0)}
     start = pts[0].copy()
     v0 = np.zeros(3)
     if takeoff_from_z_m is not None:
         t, rate = takeoff_s(profile)
         time_s += t
         energy_j += hover_w * t
+        parts["take-off"] = (t, hover_w * t)
         start[2] = takeoff_from_z_m + profile.controller.mode.takeoff_clearance_m
         start[2] -= profile.wheels.radius_m
         v0[2] = rate
@@ -404,13 +439,16 @@ def _flight(
     )
     time_s += t
     energy_j += hover_w * t
+    parts["flying"] = (t, hover_w * t)
     if landing_on_z_m is not None:
         descent = landing_descent_s(profile, float(end[2]) - landing_on_z_m)
         hold = profile.controller.mode.landed_hold_s
+        landing_j = descent_power_w(profile, descent) * descent
+        landing_j += landed_hold_j(profile, hover_w, hold) if profile.has_wheels else hover_w * hold
         time_s += descent + hold
-        energy_j += descent_power_w(profile, descent) * descent
-        energy_j += landed_hold_j(profile, hover_w, hold) if profile.has_wheels else hover_w * hold
-    return energy_j, time_s, heading, (end, v_end)
+        energy_j += landing_j
+        parts["landing"] = (descent + hold, landing_j)
+    return energy_j, time_s, heading, (end, v_end), parts
 
 
 def _fly(

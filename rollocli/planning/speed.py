@@ -111,6 +111,16 @@ class SpeedLimits:
             a step, so the velocity loop's output saturates at the law's cap
             (``FORCE_ACCEL_CAP_M_S2``, 0.5 m/s²) while the vehicle speeds up or brakes at
             ``braking_m_s2``; the mission estimate gives the cap.
+        spot_arc_rad: the heading change the follower rolls as an arc around a turn on the
+            spot, or None (the whole turn is on the spot: the search's price). The follower
+            turns on the spot only while its heading is more than its arc limit off the carrot
+            (``control.setpoint.ArcFollowing.max_error_rad``, 70°); from rest, or rounding a
+            corner with no room for an arc, it rolls the last part of the turn as a slow arc
+            that speeds up into the next segment, and that part costs about what the ramp out
+            of the corner costs anyway. So a turn of θ (a corner marked a turn on the spot, or
+            the start's turn) is priced as a turn on the spot through ``max(θ − spot_arc_rad,
+            0)`` (``bench/energy_phases.py`` on generated missions, seed 0: runs spend 0.3–2.8 s
+            on the spot where the whole turn priced 6.8–9.7 s). The mission estimate sets it.
         corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
             ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
             of heading change ([calibrated] on the test course, obstacles out,
@@ -142,6 +152,7 @@ class SpeedLimits:
     steering_thrust_n: float | None = None
     steering_moment_n_m: float = 0.0
     ramp_accel_m_s2: float | None = None
+    spot_arc_rad: float | None = None
     corner_j_per_rad: float = 351.0
     corner_s_per_rad: float = 0.7
     corner_sharp_rad: float = math.radians(45.0)
@@ -284,7 +295,10 @@ class RollingSpeedPlan:
         limits: the limits used.
         start_turn_rad: the turn on the spot from the heading the stretch starts with onto its
             first segment (0 without a start heading, or when it is below a corner's
-            ``least_turn_deg``); in ``time_s``, ``energy_j`` and ``spot_energy_j``.
+            ``least_turn_deg``); in ``time_s``, ``energy_j`` and ``spot_energy_j`` (with
+            ``limits.spot_arc_rad``, only the part past it is priced on the spot).
+        spot_time_s: the turns on the spot's share of ``time_s`` (what
+            ``bench/energy_phases.py`` compares with a run's spot turns).
     """
 
     points_m: Floats
@@ -298,6 +312,7 @@ class RollingSpeedPlan:
     spot_energy_j: float
     limits: SpeedLimits
     start_turn_rad: float = 0.0
+    spot_time_s: float = 0.0
 
     @property
     def mean_speed_m_s(self) -> float:
@@ -481,7 +496,7 @@ def rolling_speed_plan(
     steer_n = limits.steering_thrust_n
     steer_m = limits.steering_moment_n_m if steer_n is not None else 0.0
     ramp_a = a if limits.ramp_accel_m_s2 is None else limits.ramp_accel_m_s2
-    time_s = energy_j = spot_j = 0.0
+    time_s = energy_j = spot_j = spot_s = 0.0
     for k, (length, v) in enumerate(zip(lengths, speeds, strict=True)):
         v_in = 0.0 if k == 0 else min(v, corner_cap[k - 1])
         v_out = min(v, end_speed_m_s) if k == len(lengths) - 1 else min(v, corner_cap[k])
@@ -520,20 +535,23 @@ def rolling_speed_plan(
         if not spot[k] and sharp and (walled[k] or walled[k + 1]):
             time_s += limits.corner_s_per_rad * float(theta)
             energy_j += limits.corner_j_per_rad * float(theta)
-        if spot[k]:
-            turn = best_spot_turn(profile, float(theta))
+        if spot[k] and _on_the_spot_rad(limits, float(theta)) > 0.0:
+            turn = best_spot_turn(profile, _on_the_spot_rad(limits, float(theta)))
             time_s += turn.time_s
             energy_j += turn.energy_j
             spot_j += turn.energy_j
+            spot_s += turn.time_s
     start_turn = 0.0
     if start_heading_rad is not None and len(heading):
         off = abs((float(heading[0]) - start_heading_rad + math.pi) % (2.0 * math.pi) - math.pi)
         if off >= math.radians(least_turn_deg):
-            turn = best_spot_turn(profile, off)
             start_turn = off
+        if start_turn > 0.0 and _on_the_spot_rad(limits, off) > 0.0:
+            turn = best_spot_turn(profile, _on_the_spot_rad(limits, off))
             time_s += turn.time_s
             energy_j += turn.energy_j
             spot_j += turn.energy_j
+            spot_s += turn.time_s
     node_speed = np.zeros(len(pts))
     for k in range(len(lengths)):
         node_speed[index[k] : index[k + 1] + 1] = speeds[k]
@@ -558,7 +576,15 @@ def rolling_speed_plan(
         spot_energy_j=spot_j,
         limits=limits,
         start_turn_rad=start_turn,
+        spot_time_s=spot_s,
     )
+
+
+def _on_the_spot_rad(limits: SpeedLimits, turn_rad: float) -> float:
+    """The part of a turn of ``turn_rad`` the follower makes on the spot (see ``spot_arc_rad``)."""
+    if limits.spot_arc_rad is None:
+        return abs(turn_rad)
+    return max(abs(turn_rad) - limits.spot_arc_rad, 0.0)
 
 
 def _segment_time_s(

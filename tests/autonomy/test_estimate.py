@@ -197,3 +197,47 @@ def test_the_least_energy_speed_grid_is_the_power_model_itself() -> None:
     assert not per_m.flags.writeable
     direct = np.array([rolling_power_w(PROFILE, float(v)) / v for v in grid])
     assert np.array_equal(per_m, direct)  # bit-identical: the cache only remembers
+
+
+def test_the_follower_turns_on_the_spot_only_past_its_arc_limit() -> None:
+    # From rest 100° off its first segment: 70° (ArcFollowing.max_error_rad) is rolled as the
+    # arc out of the turn, 30° on the spot; 60° off is all arc. A 150° corner with no room for
+    # an arc: 80° on the spot. Without spot_arc_rad (the search's price) the whole turn.
+    from rollocli.control.setpoint import ArcFollowing  # noqa: PLC0415
+    from rollocli.planning.speed import SpeedLimits, rolling_speed_plan  # noqa: PLC0415
+    from rollocli.power.turns import best_spot_turn  # noqa: PLC0415
+
+    arc = ArcFollowing().max_error_rad
+    assert_allclose(arc, math.radians(70.0))
+    whole = SpeedLimits.from_profile(PROFILE)
+    limits = dataclasses.replace(whole, spot_arc_rad=arc)
+    line = np.array([[0.2 * k, 0.0] for k in range(16)])
+    straight = rolling_speed_plan(line, PROFILE, limits)
+    for off_deg, spot_deg in ((100.0, 30.0), (60.0, 0.0)):
+        plan = rolling_speed_plan(line, PROFILE, limits, start_heading_rad=math.radians(off_deg))
+        turn = best_spot_turn(PROFILE, math.radians(spot_deg))
+        assert_allclose(plan.start_turn_rad, math.radians(off_deg))
+        assert_allclose(plan.spot_energy_j, turn.energy_j)
+        assert_allclose(plan.spot_time_s, turn.time_s)
+        assert_allclose(plan.energy_j, straight.energy_j + turn.energy_j)
+    searched = rolling_speed_plan(line, PROFILE, whole, start_heading_rad=math.radians(100.0))
+    assert_allclose(searched.spot_energy_j, best_spot_turn(PROFILE, math.radians(100.0)).energy_j)
+    # A hairpin of 150° (more than 135°: a turn on the spot wherever its legs leave room).
+    a = math.radians(150.0)
+    back = [[3.0 + 0.2 * k * math.cos(a), 0.2 * k * math.sin(a)] for k in range(1, 16)]
+    hairpin = np.vstack([line, back])
+    plan = rolling_speed_plan(hairpin, PROFILE, limits)
+    assert plan.spot_turn.tolist() == [True]
+    assert_allclose(plan.spot_energy_j, best_spot_turn(PROFILE, math.radians(80.0)).energy_j)
+
+
+def test_the_estimates_phases_add_up_to_its_energy_and_time() -> None:
+    for name in ("hop_obstacle", "window", "roll_around"):
+        estimate = estimate_mission(load_mission(name), PROFILE, boxes_known=False)
+        phases = estimate.phases
+        assert set(phases) == {"rolling", "spot turn", "take-off", "flying", "landing"}
+        assert_allclose(sum(j for _, j in phases.values()), estimate.energy_j, rtol=1e-9)
+        assert_allclose(sum(t for t, _ in phases.values()), estimate.time_s, rtol=1e-9)
+        air = sum(phases[p][1] for p in ("take-off", "flying", "landing"))
+        assert_allclose(air, estimate.flight_energy_j, rtol=1e-9)
+        assert (phases["take-off"][1] > 0) == (estimate.takeoffs > 0)
