@@ -3,8 +3,8 @@
 # Decision it forces: hop the obstacle (flying is allowed), then land BEFORE the tunnel and roll
 # through it. The roof leaves room to roll (the vehicle is 0.4 m tall + 0.1 m buffer) but not to
 # take off or fly (a take-off needs 0.8 m). The obstacle is not removable, so the landing is
-# always forced. The tunnel is the only way: fly-only cannot reach the goal (overriding mobility
-# to fly-only gives the error), and the roof gives a warning.
+# always forced. The tunnel is the only way on the ground (the roof gives a warning); fly-only
+# (overriding mobility) flies over the roof, whose top is 1.5 m in a 3 m world.
 schema: rollo.mission/1
 name: low_tunnel
 description: Hop an obstacle, then land and roll through a 0.6 m tunnel too low to fly in.

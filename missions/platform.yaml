@@ -1,9 +1,10 @@
 # An open room with a raised platform 0.5 m high, 1.5 m wide and 4 m long; the goal is on the
 # platform's far end, under a low roof 0.6 m above the platform top (a shelf).
 # Decision it forces: take off, land on the open near end of the platform and roll along it
-# under the roof to the goal. Roll-only cannot climb the platform; fly-only cannot get under the
-# roof (a take-off needs 0.8 m above its support); flying to the near end and rolling on is the
-# only way, and landing early is also the energy-optimal choice.
+# under the roof to the goal. Roll-only cannot climb the platform; no take-off or landing fits
+# under the roof (a take-off needs 0.8 m above its support), so the landing is on the open end,
+# and landing early is also the energy-optimal choice. Fly-only (overriding mobility) flies
+# under the roof at 0.75 m, the envelope 0.025 m over the platform and 0.125 m under the roof.
 schema: rollo.mission/1
 name: platform
 description: Fly onto a 0.5 m platform, land, and roll along it under a low roof to the goal.

@@ -126,6 +126,19 @@ class VehicleEnvelope:
         n = math.ceil(stride - 1 + math.ceil(ratio - 0.5 - 1e-9) + ratio + 0.5 - 1e-9)
         return (n + 1) * resolution_m
 
+    def flight_band_m(self, resolution_m: float = MAP_RESOLUTION_M) -> float:
+        """Height of the map layers a flight node's cylinder is checked against, metres.
+
+        The map-based planners check the cylinder on whole voxel layers: those within
+        ``half_height_m`` of the node's voxel (``mapping/distance.py`` ``band_distance_m``),
+        ``2 · ceil(H / res - 1/2) + 1`` of them, centred on the node: 0.5 m for the 0.45 m
+        Rollocopter at 0.1 m. A node's band starts and ends on voxel faces, so a solid blocks it
+        exactly when it overlaps the band, however the solid's faces fall in their voxels: the
+        mission checks use this band to say where the planner can fly.
+        """
+        reach = max(0, math.ceil(self.half_height_m / resolution_m - 0.5 - 1e-9))
+        return (2 * reach + 1) * resolution_m
+
     @property
     def rolling_radius_m(self) -> float:
         """Horizontal radius on the ground: turning on the spot sweeps the whole cylinder."""

@@ -56,6 +56,9 @@ DEFAULT_WALL_THICKNESS_M = 0.1
 _CELL_XY_M = 0.05
 _CELL_Z_M = 0.1
 _EPS = 1e-9
+#: The planner moves its start to the nearest usable node within this distance
+#: (``planning.GlobalPlannerOptions.snap_radius_m``): a fly-only start's take-off may be there.
+_SNAP_RADIUS_M = 0.6
 
 Mask = npt.NDArray[np.bool_]
 Floats = npt.NDArray[np.float64]
@@ -246,6 +249,10 @@ class Envelope:
         height_m: from the lowest point (the wheels' contact) to the top when resting.
         centre_height_m: height of the centre of mass above the support when resting.
         takeoff_clearance_m: the profile's down clearance that ends a take-off.
+        passage_width_m: the narrowest passage the planner surely plans through.
+        flight_band_m: the height of the layers a flight node is checked on (the flat
+            cylinder's height rounded up to whole map voxels, centred on the node).
+        flight_half_height_m: half the flying cylinder's height.
     """
 
     half_width_m: float
@@ -253,6 +260,8 @@ class Envelope:
     centre_height_m: float
     takeoff_clearance_m: float
     passage_width_m: float
+    flight_band_m: float
+    flight_half_height_m: float
 
     @classmethod
     def from_profile(cls, profile: Profile) -> Envelope:
@@ -264,6 +273,8 @@ class Envelope:
             e.wheel_radius_m,
             profile.controller.mode.takeoff_clearance_m,
             e.passage_width_m(),
+            e.flight_band_m(_CELL_Z_M),
+            e.half_height_m,
         )
 
     def passage_radius_m(self, buffer_m: float) -> float:
@@ -650,10 +661,24 @@ class _Reachability:
     """Free space of one mission for one vehicle, rasterised, and its connected parts.
 
     Cells are 0.05 m across and 0.1 m high; a cell at layer k stands for the vehicle's lowest point
-    at ``k · 0.1`` m. A cell is free when no solid overlapping the vehicle's height there is within
-    :meth:`Envelope.passage_radius_m` of its centre (the vehicle may rest on a top: touching it is
-    free). Rolling
-    cells are free cells on a support: the floor, or a platform top with both wheels on it.
+    at ``k · 0.1`` m. Horizontally a cell is clear when no solid overlapping the vehicle there is
+    within :meth:`Envelope.passage_radius_m` of its centre. Vertically the two modes are the
+    planner's:
+
+    * **rolling** (and resting): the vehicle spans its resting height + the buffer above the
+      layer (it may rest on a top: touching it is free); rolling cells are such cells on a
+      support: the floor, or a platform top with both wheels on it;
+    * **flying**: the vehicle spans the flight band (:attr:`Envelope.flight_band_m`, the layers
+      the planner checks its cylinder on) above the layer, and flies only where the lattice has
+      flight layers: its centre at least the take-off clearance above the floor, its cylinder
+      under the map's top. A roof too low to fly under is then solid wherever the band meets
+      it, and the sky above it stays open: ``rollo plan low_tunnel --mobility fly-only`` flies
+      over the tunnel's roof, and the checks used to refuse it (the roof's footprint was taken
+      out of every flying layer).
+    * **a take-off** joins a rolling cell to the first flying layer the take-off clearance
+      above its support, where the flight band is clear all the way up (the lattice's
+      take-off edge); a landing is the same cells down.
+
     Connectivity is by faces (6 neighbours), so a platform is never rolled onto from the floor.
     """
 
@@ -679,9 +704,10 @@ class _Reachability:
             np.minimum(ys - y0, y1 - ys) >= radius
         )[None, :]
         free = np.broadcast_to(inside, (nz, nx, ny)).copy()
+        air = free.copy()
+        band = envelope.flight_band_m
         support = np.zeros((nz, nx, ny), dtype=bool)
         support[0] = True
-        low_roof = np.zeros((nx, ny), dtype=bool)
         self.low_roofs: list[str] = []
         need_m = envelope.takeoff_room_m(buffer)
         for solid in mission._solids():
@@ -694,12 +720,12 @@ class _Reachability:
             footprint = _distance_xy_grid(solid.box, xs[wi][:, None], ys[wj][None, :]) < radius
             # The vehicle at layer k spans (z_k, z_k + height + buffer): a solid blocks it when it
             # reaches above z_k (resting on its top is free) and starts below the vehicle's top.
-            blocks = (solid.top_m > self.z_layers_m + _EPS) & (
-                solid.base_m < self.z_layers_m + envelope.height_m + buffer
-            )
-            ks = np.flatnonzero(blocks)
-            if ks.shape[0]:
-                free[ks[0] : ks[-1] + 1, wi, wj] &= ~footprint
+            # In flight it spans the band (z_k, z_k + band), whose ends are voxel faces.
+            above = solid.top_m > self.z_layers_m + _EPS
+            for grid, reach in ((free, envelope.height_m + buffer), (air, band - 2 * _EPS)):
+                ks = np.flatnonzero(above & (solid.base_m < self.z_layers_m + reach))
+                if ks.shape[0]:
+                    grid[ks[0] : ks[-1] + 1, wi, wj] &= ~footprint
             if solid.platform:
                 k = min(nz - 1, math.ceil(solid.top_m / _CELL_Z_M - 1e-6))
                 support[k, wi, wj] |= _inside_xy_grid(
@@ -708,14 +734,30 @@ class _Reachability:
             else:
                 floor, _ = mission._support_under(solid)
                 if _EPS < solid.base_m - floor < need_m:
-                    low_roof[wi, wj] |= footprint
                     self.low_roofs.append(
                         f"{solid.box.name} ({solid.field}) leaves "
                         f"{solid.base_m - floor:.2f} m < {need_m:.2f} m"
                     )
         self.free = free
         self.rolling = free & support
-        self.flying = free & ~low_roof[np.newaxis]
+        centre = self.z_layers_m + 0.5 * band
+        layers = (centre >= envelope.takeoff_clearance_m - _EPS) & (
+            centre + envelope.flight_half_height_m <= z1 + _EPS
+        )
+        self.flying = air & layers[:, None, None]
+        # Take-offs: from a rolling cell at layer s up the clear band to the first flying layer
+        # whose centre is the take-off clearance above the support (the lattice's edge).
+        up = max(1, math.ceil((envelope.takeoff_clearance_m - 0.5 * band) / _CELL_Z_M - 1e-6))
+        column = np.zeros_like(free)
+        for s in np.flatnonzero(self.rolling.any(axis=(1, 2))):
+            top = int(s) + up
+            if top >= nz:
+                continue
+            ok = self.rolling[s] & air[s : top + 1].all(axis=0) & self.flying[top]
+            column[s:top, ok] = True
+        #: fly-only: the flying cells and the take-off columns (from the start, down to a goal).
+        self.aloft = self.flying | column
+        self.hybrid = self.rolling | self.aloft
         self._labels: dict[str, tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]] = {}
         self.start_xy = (mission.start.x_m, mission.start.y_m)
         self.start_layer = self._layer(mission.start_p_world_m[2])
@@ -739,12 +781,17 @@ class _Reachability:
         (only the ids' numbering differs), for a fraction of its cost.
         """
         if kind not in self._labels:
-            mask = {"rolling": self.rolling, "flying": self.flying, "any": self.free}[kind]
+            mask = {"rolling": self.rolling, "flying": self.aloft, "any": self.hybrid}[kind]
             self._labels[kind] = _label_runs(mask)
         return self._labels[kind]
 
-    def _ids(self, kind: str, x: float, y: float, layers: slice) -> set[int]:
-        """Component ids of the free cells of ``kind`` at and next to (x, y) in ``layers``."""
+    def _ids(
+        self, kind: str, x: float, y: float, layers: slice, reach_cells: int | None = None
+    ) -> set[int]:
+        """Component ids of the free cells of ``kind`` at and next to (x, y) in ``layers``.
+
+        ``reach_cells``: how many cells off a free cell may be (default :attr:`reach_cells`).
+        """
         labels, run_of_layer = self._labelled(kind)
         runs = run_of_layer[layers]
         if runs.shape[0] == 0:
@@ -752,14 +799,29 @@ class _Reachability:
         i, j = self._cell(x, y)
         # The neighbours absorb the cell-centre offset of a point that just clears a face, and
         # the gap between the point's clearance and the passage's (see ``reach_cells``).
-        r = self.reach_cells
+        r = self.reach_cells if reach_cells is None else reach_cells
         near = labels[
             int(runs[0]) : int(runs[-1]) + 1, max(0, i - r) : i + r + 1, max(0, j - r) : j + r + 1
         ]
         return {int(v) for v in np.unique(near) if v != 0}
 
+    def _start_ids(self, kind: str) -> set[int]:
+        """Component ids the planner can start from with cells of ``kind``.
+
+        A fly-only start is on the ground and its take-off columns are checked with the
+        passage's radius, wider than the flight's: under the edge of a roof the nearest column
+        may be further off than :attr:`reach_cells`, and the planner starts from the nearest
+        take-off node within its snap radius (a generated tunnel, ``unseen_62``, for the
+        quad without wheels: the start 0.04 m under a roof 0.69 m up, the node 0.53 m off).
+        """
+        layers = slice(self.start_layer, self.start_layer + 1)
+        if kind != "flying":
+            return self._ids(kind, *self.start_xy, layers)
+        reach = max(self.reach_cells, math.ceil(_SNAP_RADIUS_M / _CELL_XY_M - 1e-9))
+        return self._ids(kind, *self.start_xy, layers, reach)
+
     def _connected(self, kind: str, point: Waypoint, *, column: bool) -> bool:
-        start = self._ids(kind, *self.start_xy, slice(self.start_layer, self.start_layer + 1))
+        start = self._start_ids(kind)
         if point.z_m is None and column:
             layers = slice(None)
         else:
@@ -774,8 +836,7 @@ class _Reachability:
     def check_start(self, mobility: Mobility) -> None:
         """Raise :class:`ConfigError` when the start has no room for the planner to start from."""
         kind = {Mobility.ROLL_ONLY: "rolling", Mobility.FLY_ONLY: "flying"}.get(mobility, "any")
-        layer = slice(self.start_layer, self.start_layer + 1)
-        if not self._ids(kind, *self.start_xy, layer):
+        if not self._start_ids(kind):
             phrase = _vehicle_phrase(self.envelope, self.mission.safety_buffer_m)
             msg = f"no room to start from: the planner needs {phrase.removeprefix('through ')}"
             raise ConfigError(self.mission.source, "start", msg)

@@ -258,10 +258,13 @@ def test_dead_end_hides_one_wall_from_the_prior_map(tmp_path: Path) -> None:
 def test_platform_goal_is_on_the_platform_and_forces_hybrid() -> None:
     mission = load_mission("platform")
     assert mission.waypoints() == [(6.2, 2.0, 0.5)]
-    for mobility in ("roll-only", "fly-only"):
-        with pytest.raises(ConfigError) as info:
-            load_mission("platform", mobility=mobility).check_against(PROFILE)
-        assert info.value.field == "goals[0]"
+    with pytest.raises(ConfigError) as info:
+        load_mission("platform", mobility="roll-only").check_against(PROFILE)
+    assert info.value.field == "goals[0]"
+    # Fly-only flies under the roof at 0.75 m, as the planner does (its layers are heights
+    # above the floor; the platform's top is 0.5 m): `rollo sim platform --mobility fly-only`
+    # reached the goal, 0 collisions. The checks used to refuse it (issue 10, I).
+    load_mission("platform", mobility="fly-only").check_against(PROFILE)
 
 
 def test_start_on_a_platform_stands_on_its_top(tmp_path: Path) -> None:
@@ -276,13 +279,45 @@ def test_hop_obstacle_and_low_tunnel_decisions() -> None:
     with pytest.raises(ConfigError):
         load_mission("hop_obstacle", mobility="roll-only").check_against(PROFILE)
     load_mission("hop_obstacle", obstacles=False, mobility="roll-only").check_against(PROFILE)
-    with pytest.raises(ConfigError) as info:
-        load_mission("low_tunnel", mobility="fly-only").check_against(PROFILE)
-    assert info.value.field == "goals[0]"
-    assert info.value.message.startswith(
+    # Fly-only flies over the tunnel's roof (top 1.5 m, the world 3.0 m tall), as the planner
+    # does: the checks accept it, with the roof's warning (issue 10, I: they used to take the
+    # roof's footprint out of every flying layer and refuse it).
+    warnings = load_mission("low_tunnel", mobility="fly-only").check_against(PROFILE)
+    assert [w.split(": ")[1] for w in warnings] == ["world.boxes[0]"]
+
+
+def test_a_fly_only_start_at_a_roofs_edge_takes_off_where_the_planner_does(
+    tmp_path: Path,
+) -> None:
+    # A roof 0.69 m up (too low to take off under) ends right over the start: the nearest
+    # take-off column is 0.55 m off (the passage's radius), beyond the 0.25 m a point may be
+    # from its free cells, within the 0.6 m the planner moves its start to a usable node (it
+    # plans this mission). With the roof 0.5 m further on, nothing within reach: refused.
+    for edge_m, accepted in ((0.0, True), (0.5, False)):
+        x1 = 0.6 + edge_m
+        roof = {"center_m": [(x1 - 0.3) / 2, 0.6], "size_m": [x1 + 0.3, 1.4], "base_m": 0.69}
+        data = _corridor(mobility="fly-only")
+        data["world"]["boxes"] = [{**roof, "height_m": 0.5}]
+        if accepted:
+            _load(tmp_path, data).check_against(PROFILE)
+        else:
+            assert _error(tmp_path, data, check=True).field == "start"
+
+
+def test_a_roof_up_to_the_map_top_is_refused_in_flight(tmp_path: Path) -> None:
+    # The tunnel's roof raised to the world's top: nothing can fly over it, nor under it.
+    data = _raw("low_tunnel")
+    data["world"]["boxes"][0]["height_m"] = data["world"]["height_m"] - 0.6
+    data["mobility"] = "fly-only"
+    err = _error(tmp_path, data, check=True)
+    assert err.field == "goals[0]"
+    assert err.message.startswith(
         f"not reachable in flight {PASSAGE} "
         "(too low to take off or fly under: box-1 (world.boxes[0]) leaves 0.60 m < 0.80 m)"
     )
+    # Hybrid still rolls through it.
+    data["mobility"] = "hybrid"
+    _load(tmp_path, data).check_against(PROFILE)
 
 
 # ------------------------------------------------------------------------------ bad missions
@@ -368,10 +403,14 @@ def test_low_tunnel_warns_naming_the_box(tmp_path: Path) -> None:
         "centre + 0.1 m buffer): it can only be rolled under"
     ]
     assert mission.check_against(PROFILE) == mission.warnings(PROFILE)
-    # Fly-only with no way round: an error at the goal instead.
+    # Fly-only flies over the roof (top 1.5 m in a 3 m world); with no way round, the roof up
+    # to the world's top, an error at the goal instead.
     data["mobility"] = "fly-only"
+    _load(tmp_path, data).check_against(PROFILE)
+    data["world"]["boxes"][0]["height_m"] = 2.4
     err = _error(tmp_path, data, check=True)
     assert err.field == "goals[0]"
+    data["world"]["boxes"][0]["height_m"] = 0.9
     # A roof high enough to take off under gives no warning.
     data["mobility"] = "hybrid"
     data["world"]["boxes"][0]["base_m"] = 0.8

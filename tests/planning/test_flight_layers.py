@@ -61,3 +61,11 @@ def test_a_plan_under_a_ceiling_keeps_a_voxel_between_the_envelope_and_the_ceili
     assert heights, "the wall is hopped"
     # With 0.2 m layers these flew with 0.025 m between the envelope and the ceiling.
     assert max(heights) + HALF_H <= ceiling_m - VOXEL_M + 1e-9
+
+
+def test_a_gap_only_the_envelope_fits_is_still_flown(tmp_path: Path) -> None:
+    # 0.65 m wall under a 1.2 m ceiling: the wall's voxels reach 0.7 m, the envelope (0.45 m)
+    # fits the 0.5 m left at one height only. The buffer is a preference, not a refusal.
+    heights = _flight_heights(_under_a_ceiling(tmp_path, 1.2, 0.65))
+    assert max(heights) + HALF_H <= 1.2 + 1e-9
+    assert max(heights) - HALF_H >= 0.7 - 1e-9
