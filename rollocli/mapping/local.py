@@ -71,14 +71,18 @@ class LocalMap(OccupancyMap):
         radius_m: float | None = None,
         *,
         without_m: ArrayLike | None = None,
+        z_range_m: tuple[float, float] | None = None,
     ) -> NDArray[np.float64]:
         """:meth:`OccupancyMap.occupied_points_m`, plus points on the world's side walls.
 
         The wall points lie on the wall lines themselves (a voxel apart along them, at the
-        layers' heights above the floor layer), within the cube asked for (or the window): a
-        cylinder clears them by its radius exactly where the mission checks say it fits.
+        layers' heights above the floor layer), within the cube asked for (or the window) and
+        strictly between the heights of ``z_range_m``: a cylinder clears them by its radius
+        exactly where the mission checks say it fits.
         """
-        pts = super().occupied_points_m(center_m, radius_m, without_m=without_m)
+        pts = super().occupied_points_m(
+            center_m, radius_m, without_m=without_m, z_range_m=z_range_m
+        )
         if self.world_walls_m is None:
             return pts
         (wx0, wy0, _), (wx1, wy1, wz1) = self.bounds
@@ -91,6 +95,8 @@ class LocalMap(OccupancyMap):
         res = self.resolution_m
         zs = self.origin_m[2] + (np.arange(1, self.shape[2]) + 0.5) * res
         zs = zs[(zs >= lo[2]) & (zs <= hi[2])]
+        if z_range_m is not None:
+            zs = zs[(zs > z_range_m[0]) & (zs < z_range_m[1])]
         x0, x1, y0, y1 = self.world_walls_m
         walls = []
         for axis, line, along_lo, along_hi in (

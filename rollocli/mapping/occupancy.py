@@ -181,6 +181,7 @@ class OccupancyMap:
         radius_m: float | None = None,
         *,
         without_m: ArrayLike | None = None,
+        z_range_m: tuple[float, float] | None = None,
     ) -> NDArray[np.float64]:
         """Return the centres (N, 3) of occupied voxels above the floor layer.
 
@@ -190,22 +191,36 @@ class OccupancyMap:
             radius_m: half-size of that cube, metres.
             without_m: optional (M, 3) world points: the voxels that hold one of them are left
                 out (the local planner's cloud is exact there).
+            z_range_m: optional (low, high): only voxels whose centre lies strictly between
+                the two heights (a slice of layers: a rolling vehicle's obstacles are a few of
+                them, and the rest need not be gathered to be dropped).
         """
         if center_m is None or radius_m is None:
             lo = np.zeros(3, dtype=np.intp)
             lo[2] = 1
-            block = self.obstacle_mask()[:, :, 1:]
+            hi = np.array(self.shape, dtype=np.intp)
         else:
             c = np.asarray(center_m, dtype=float)
             lo = np.clip(self.index_of(c - radius_m), 0, np.array(self.shape))
             hi = np.clip(self.index_of(c + radius_m) + 1, 0, np.array(self.shape))
             lo[2] = max(int(lo[2]), 1)  # never the floor layer
-            sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
-            block = self.observed[sub] & (self.logodds[sub] >= 0.0)
+        if z_range_m is not None:
+            k_lo, k_hi = self._layers_between(*z_range_m)
+            lo[2] = max(int(lo[2]), k_lo)
+            hi[2] = max(min(int(hi[2]), k_hi), int(lo[2]))
+        sub = (slice(lo[0], hi[0]), slice(lo[1], hi[1]), slice(lo[2], hi[2]))
+        block = self.observed[sub] & (self.logodds[sub] >= 0.0)
         block = np.ascontiguousarray(block)
         sx, sy, sz = block.shape
         if without_m is not None and block.size:
-            idx = self.index_of(np.asarray(without_m, dtype=float).reshape(-1, 3)) - lo
+            pts = np.asarray(without_m, dtype=float).reshape(-1, 3)
+            if sz < self.shape[2]:
+                # A block of a few layers (a rolling vehicle's): first the points in them, by
+                # the layer index alone (index_of's arithmetic on the z column).
+                res = self.resolution_m
+                k = np.floor((pts[:, 2] - self.origin_m[2]) / res).astype(np.intp) - lo[2]
+                pts = pts[np.flatnonzero(k.astype(np.uintp) < sz)]
+            idx = self.index_of(pts) - lo
             # Negative indices wrap to huge unsigned ones: one comparison per axis.
             u = idx.astype(np.uintp)
             inside = u[:, 0] < sx
@@ -220,6 +235,18 @@ class OccupancyMap:
         ij, k = np.divmod(flat, sz)
         i_, j = np.divmod(ij, sy)
         return self.voxel_centers_m(np.stack([i_, j, k], axis=1) + lo)
+
+    def _layers_between(self, low_m: float, high_m: float) -> tuple[int, int]:
+        """The layers ``[first, last)`` whose centres lie strictly between two heights.
+
+        The centres are computed as :meth:`voxel_centers_m` computes them, so a voxel this
+        leaves out is one whose centre a test ``low < z < high`` on it would drop.
+        """
+        zs = self.origin_m[2] + (np.arange(self.shape[2], dtype=float) + 0.5) * self.resolution_m
+        inside = np.flatnonzero((zs > low_m) & (zs < high_m))
+        if inside.shape[0] == 0:
+            return 0, 0
+        return int(inside[0]), int(inside[-1]) + 1
 
     # ------------------------------------------------------------------ updates
     def integrate_rays(

@@ -197,17 +197,17 @@ def _first_per_cell(pts: NDArray[np.float64], cell_m: float) -> NDArray[np.intp]
     of more than :data:`_TABLE_CELLS` entries falls back to ``np.unique``.
     """
     cell = np.floor(pts / cell_m).astype(np.int64)
-    # floor is monotonic: the least cell of each axis is the cell of the least coordinate.
-    lo = np.floor(pts.min(axis=0) / cell_m).astype(np.int64)
-    cell -= lo
+    # The least cell of each axis (the cell of the least coordinate: floor is monotonic).
+    cell -= cell.min(axis=0)
     span = cell.max(axis=0) + 1
     key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
     size = int(span[0]) * int(span[1]) * int(span[2])
     if size > _TABLE_CELLS:
         _, first = np.unique(key, return_index=True)
         return np.sort(first)
-    position = np.arange(key.shape[0], dtype=np.intp)
-    table = np.empty(size, dtype=np.intp)
+    # 32-bit positions (a cycle has far fewer than 2^31 points): half the memory to scatter.
+    position = np.arange(key.shape[0], dtype=np.int32)
+    table = np.empty(size, dtype=np.int32)
     table[key[::-1]] = position[::-1]
     return np.flatnonzero(table[key] == position)
 
@@ -353,8 +353,9 @@ class LocalPlanner:
         crop = self.crop_radius_m()
         voxels = None
         if local_map is not None:
+            # Only the layers the height filter below keeps (the same voxels, fewer gathered).
             voxels = local_map.occupied_points_m(
-                p, crop, without_m=cloud if cloud.shape[0] else None
+                p, crop, without_m=cloud if cloud.shape[0] else None, z_range_m=(min_z, max_z)
             )
         z_scale = 1.0 if mode is Mode.ROLLING else self.radius_m(mode) / self.half_height_m()
         return ObstaclePoints.build(cloud, voxels, p, crop, min_z, max_z, z_scale)

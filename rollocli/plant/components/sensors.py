@@ -16,7 +16,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rollocli.config.profile import GRAVITY_M_S2, Profile
-from rollocli.geometry.frames import quat_multiply_xyzw
 from rollocli.plant.components.base import Component
 from rollocli.plant.model import WORLD_GROUP, VehicleBody
 from rollocli.plant.raycast import BoxRaycaster, lidar_directions
@@ -101,8 +100,8 @@ class Imu(Component):
         sg, sa = self._imu.gyro_noise_rad_s, self._imu.accel_noise_m_s2
         self.reading = ImuReading(
             state.t_s,
-            np.array([w_body[i] + sg * n[i] for i in range(3)]),
-            np.array([f_body[i] + sa * n[3 + i] for i in range(3)]),
+            np.array((w_body[0] + sg * n[0], w_body[1] + sg * n[1], w_body[2] + sg * n[2])),
+            np.array((f_body[0] + sa * n[3], f_body[1] + sa * n[4], f_body[2] + sa * n[5])),
         )
 
 
@@ -156,12 +155,23 @@ class Estimator(Component):
         p_odom, v_odom = self.drift.to_odom(p, v)
         sp, sv, sy = est.position_noise_m, est.velocity_noise_m_s, est.yaw_noise_rad
         p_est = (p_odom[0] + sp * n[0], p_odom[1] + sp * n[1], p_odom[2] + sp * n[2])
-        v_est = np.array([v_odom[i] + sv * n[3 + i] for i in range(3)])
+        v_est = np.array((v_odom[0] + sv * n[3], v_odom[1] + sv * n[4], v_odom[2] + sv * n[5]))
         half = -(self.drift.yaw_rad + sy * n[6]) / 2.0
-        q_est = quat_multiply_xyzw((0.0, 0.0, math.sin(half), math.cos(half)), q)
+        # quat_multiply_xyzw((0, 0, sin, cos), q) in Python floats (its every product and sum,
+        # in its order: the same quaternion bit for bit, without numpy scalars at 125 Hz).
+        az, aw = math.sin(half), math.cos(half)
+        bx, by, bz, bw = q
+        q_est = np.array(
+            [
+                aw * bx + 0.0 * bw + 0.0 * bz - az * by,
+                aw * by - 0.0 * bz + 0.0 * bw + az * bx,
+                aw * bz + 0.0 * by - 0.0 * bx + az * bw,
+                aw * bw - 0.0 * bx - 0.0 * by - az * bz,
+            ]
+        )
         sg = self._sigma_gyro
         w_body = mul_t(rot(q), w)
-        w_est = np.array([w_body[i] + sg * n[7 + i] for i in range(3)])
+        w_est = np.array((w_body[0] + sg * n[7], w_body[1] + sg * n[8], w_body[2] + sg * n[9]))
         valid = not self.lost(t)
         if valid:
             self._last_valid_p = p_est
@@ -201,8 +211,12 @@ class RangeSensor(Component):
     def update(self, state: BodyState) -> None:
         """Sample the range (None outside the sensor's limits or with no return)."""
         r, p, spec, sign = state.r, state.p, self.spec, self.sign
-        d = (sign * r[2], sign * r[5], sign * r[8])
-        end = [p[i] + spec.max_range_m * d[i] for i in range(3)]
+        reach = spec.max_range_m
+        end = (
+            p[0] + reach * (sign * r[2]),
+            p[1] + reach * (sign * r[5]),
+            p[2] + reach * (sign * r[8]),
+        )
         hit = self._ray_test([p], [end], collisionFilterMask=WORLD_GROUP)[0]
         n = self._noise.next()[self._column]
         value: float | None = None
