@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import distance_transform_edt, minimum_filter1d
+from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from rollocli.mapping.occupancy import OccupancyMap, wall_distance_m
@@ -97,12 +97,18 @@ def band_distance_m(m: OccupancyMap, half_height_m: float) -> NDArray[np.float32
     # The walls are the same in every layer: the band's minimum of them is themselves.
     reach = max(0, math.ceil(half_height_m / res - 0.5 - 1e-9))
     if reach > 0 and nz > 1:
-        size = 2 * reach + 1
-        d = np.asarray(
-            minimum_filter1d(d, size=min(size, 2 * nz - 1), axis=0, mode="constant", cval=np.inf),
-            dtype=np.float32,
-        )
-    return np.ascontiguousarray(_walled(np.ascontiguousarray(d.transpose(1, 2, 0)), walls))
+        # The running minimum over layers k - reach … k + reach (none beyond the grid), as
+        # whole-layer minima: minimum_filter1d's values, in a few passes instead of its line
+        # by line filter.
+        band = d.copy()
+        for r in range(1, min(reach, nz - 1) + 1):
+            np.minimum(band[r:], d[:-r], out=band[r:])
+            np.minimum(band[:-r], d[r:], out=band[:-r])
+        d = band
+    out = np.ascontiguousarray(d.transpose(1, 2, 0))
+    if walls is not None:
+        np.minimum(out, walls[:, :, None], out=out)  # _walled's values, in place
+    return out
 
 
 @dataclass(frozen=True)

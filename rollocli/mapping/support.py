@@ -80,13 +80,16 @@ class SupportMap:
         occ[:, :, 0] = True
         nz = occ.shape[2]
         # Length of the contiguous occupied run from the floor layer up: the first free layer,
-        # or every layer when the column is full.
-        top = np.where(occ.all(axis=2), nz, np.argmin(occ, axis=2)).astype(np.intp)
+        # or every layer when the column is full. The floor layer is occupied, so the first
+        # free layer is never 0, and argmin's 0 means a full column (no reduction with all()).
+        first_free = np.argmin(occ, axis=2)
+        top = np.where(first_free == 0, nz, first_free).astype(np.intp)
         height = m.origin_m[2] + top * res
         k = np.arange(nz)
         above = occ & (k[None, None, :] >= top[:, :, None])
-        has_above = above.any(axis=2)
-        first = np.where(has_above, np.argmax(above, axis=2), nz)
+        # Nothing above layer 0 (top >= 1): argmax's 0 means no occupied voxel above the run.
+        first_above = np.argmax(above, axis=2)
+        first = np.where(first_above > 0, first_above, nz)
         headroom = (first - top) * res
         lowest_nb = minimum_filter(height, size=3, mode="nearest")
         edge = height - lowest_nb > max_step_m + 1e-6

@@ -495,13 +495,28 @@ class LocalPlanner:
         n = obstacles.points_m.shape[0]
         k = min(_CANDIDATES, n)
         _, idx = obstacles.tree.query(qs[some], k=k, distance_upper_bound=bound)
-        idx = np.asarray(idx).reshape(some.shape[0], k)
-        valid = idx < n
+        # Candidate-major (k, m): each candidate rank is a contiguous row, and the minimum over
+        # the ranks runs down the rows. A missing candidate's index is n: it gathers the inf
+        # appended to each coordinate, whose gap is inf (what the mask of valid ones gave).
+        idx_t = np.ascontiguousarray(np.asarray(idx).reshape(some.shape[0], k).T)
         if self._near_fraction > 0.5:
-            self._near_fraction = float(valid[:, 0].mean()) if valid.shape[0] else 0.0
-        rel = obstacles.points_m[np.where(valid, idx, 0)] - q[some, None, :]
-        gap = np.maximum(np.hypot(rel[..., 0], rel[..., 1]) - R, np.abs(rel[..., 2]) - H)
-        d = np.where(valid, R + gap, np.inf).min(axis=1)
+            self._near_fraction = float((idx_t[0] < n).mean()) if some.shape[0] else 0.0
+        coords = np.full((3, n + 1), np.inf)
+        coords[:, :n] = obstacles.points_m.T
+        at = q[some]
+        dx = coords[0].take(idx_t)
+        dx -= at[:, 0]
+        dy = coords[1].take(idx_t)
+        dy -= at[:, 1]
+        dz = coords[2].take(idx_t)
+        dz -= at[:, 2]
+        gap = np.hypot(dx, dy)
+        gap -= R
+        np.abs(dz, out=dz)
+        dz -= H
+        np.maximum(gap, dz, out=gap)
+        # R + the least gap is the least of R + gap (rounding is monotonic).
+        d = R + np.minimum.reduce(gap, axis=0)
         out[some] = np.where(d < o.buffer_m, d, np.inf)
         return out
 
