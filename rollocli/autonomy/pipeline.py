@@ -23,7 +23,7 @@ from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
 from rollocli.control.setpoint import ArcFollowing, rolling_follow
 from rollocli.control.takeoff import TakeoffShape, stopping_speed_m_s
-from rollocli.geometry import d_s1, yaw_from_quat_xyzw
+from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
     C_COLLISION,
@@ -88,12 +88,6 @@ WAYPOINT_CARROT_M = 0.45
 WAYPOINT_MISS = 0.6
 #: The radius a corner at a waypoint is rounded with at most (m): both wheels roll forwards.
 FILLET_RADIUS_M = 0.5
-
-#: The path turns back on the vehicle (a reversal) where its direction from the nearest node to
-#: :data:`PATH_CARROT_M` on is more than this off the heading (rad): ``Autonomy._reversal``.
-REVERSAL_RAD = math.radians(100.0)
-#: ... and the turn on the spot of a reversal ends this close to the path's direction (rad).
-REVERSAL_DONE_RAD = math.radians(10.0)
 
 #: A stalled flight lands short of its landing spot within this distance (m).
 LANDING_SNAP_M = 0.3
@@ -413,7 +407,6 @@ class Autonomy:
         self._takeoff_votes = 0
         self._waypoint_node = 0
         self._roll_speed_m_s = 0.0
-        self._reversing = False  # turning on the spot onto a path that turned back (_reversal)
         self._fly_speed_m_s: float | None = None
         self._cruise_m_s = flight_cruise_m_s(mission, profile)
         self._transition_ahead = False
@@ -860,10 +853,6 @@ class Autonomy:
                 >= self.envelope.rolling_radius_m + ARC_CLEARANCE_M
             )
             heading = yaw_rad if yaw_rad is not None else math.atan2(u[1], u[0])
-            turn = self._reversal(heading, tight=not clear)
-            if turn is not None:
-                self._roll_speed_m_s = 0.0
-                return MotionSetpoint.hold(t_s, p, mode, yaw_rad=turn)
             course, arc = lp.query_m[lp.best], ArcFollowing() if clear else None
             # The global path's own course (checked on the map in _path_ahead) is pursued
             # wherever the chosen primitive is free, also where it passes a wall closer than the
@@ -895,7 +884,6 @@ class Autonomy:
                 kp * float(np.linalg.norm(sp.p_world_m[:2] - p[:2])) if moving else 0.0
             )
             return sp
-        self._reversing = False
         speed, accel = self._flying_speed(p, goal_m)
         yaw = math.atan2(u[1], u[0]) if math.hypot(u[0], u[1]) > 0.3 else None
         return MotionSetpoint(t_s, p, speed * u, accel * u, yaw, None, False, mode)
@@ -1000,59 +988,6 @@ class Autonomy:
             ramp.limit_room(None)
             return
         ramp.limit_room(float(down.range_m) + self._top_z_m - float(p[2]))
-
-    def _reversal(self, yaw_rad: float, *, tight: bool = True) -> float | None:
-        """The heading to turn to on the spot where the path turns back on the vehicle, or None.
-
-        A replan that finds the way ahead closed (dead_end: the lidar sees the hidden wall) sends
-        the vehicle back the way it came. The follower turned on the spot towards its carrot, a
-        point on the path's first, diagonal step, left the turn 25° short of it still turning at
-        70°/s, swung 40° past the path and weaved back onto it, and the weave carried on down
-        the corridor (dead_end, seed 0: 6.5 kJ). So where the path's direction, from the node
-        nearest the vehicle to the first node :data:`PATH_CARROT_M` away (the way the vehicle
-        will roll, not the first step), is more than :data:`REVERSAL_RAD` off the heading and
-        the place is ``tight`` (the chosen primitive does not clear the vehicle by the arc
-        margin), the vehicle turns on the spot onto that direction and goes on turning until it
-        is within :data:`REVERSAL_DONE_RAD` of it; then the follower takes over. In the open the
-        follower's own way is cheaper (turn most of it on the spot, roll the rest as an arc:
-        unseen mission 306 cost 6 % more turned fully). A corner or a hairpin ahead is not a
-        reversal: there the nearest path runs along the heading; nor is the next leg beyond a
-        goal not reached yet (unseen mission 304 turned to the way back at its first goal before
-        it got there, and back again, until the time limit).
-
-        Args:
-            yaw_rad: the vehicle's heading.
-            tight: no arc fits here; a reversal's turn starts only where one does not.
-        """
-        path = self.progress.path
-        if path is None:
-            self._reversing = False
-            return None
-        i, w = self.progress.path_index, self._waypoint_node
-        # A path joined through a goal not reached yet (_through_waypoint) turns at the goal,
-        # and at a goal it turns back on itself (a hairpin there): its direction is the way to
-        # the goal only; past the goal unreached, the follower goes back to it on its own.
-        end = w + 1 if w < len(path.nodes) - 1 else len(path.nodes)
-        if i >= w and w < len(path.nodes) - 1:
-            end = 0
-        rolling = []
-        for n in path.nodes[i:end]:
-            if n[3] is not Mode.ROLLING:
-                break  # the rolling stretch ahead only, not the one after a hop
-            rolling.append(n[:2])
-        if len(rolling) < 2:
-            self._reversing = False
-            return None
-        pts = np.array(rolling, dtype=float)
-        far = np.flatnonzero(np.hypot(*(pts - pts[0]).T) >= PATH_CARROT_M)
-        d = pts[int(far[0]) if len(far) else len(pts) - 1] - pts[0]
-        along = math.atan2(float(d[1]), float(d[0]))
-        error = abs(d_s1(along, yaw_rad))
-        if (tight and error > REVERSAL_RAD) or (self._reversing and error > REVERSAL_DONE_RAD):
-            self._reversing = True
-            return along
-        self._reversing = False
-        return None
 
     def _flying_speed(
         self, p: NDArray[np.float64], goal_m: NDArray[np.float64]

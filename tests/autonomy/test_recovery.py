@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rollocli.autonomy import pipeline
 from rollocli.autonomy.pipeline import Autonomy, Outcome
 from rollocli.autonomy.recovery import (
     BACK_OUT_M,
@@ -257,18 +256,7 @@ def _wedge_run(tmp_path: Path, limit_s: float) -> tuple[Outcome, list[str]]:
     return outcome, [text for _, text in a.progress.events]
 
 
-def _turn_towards_the_carrot(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Turn a reversal the way the follower did before ``Autonomy._reversal``: towards its
-    carrot, rolling on 25° short of it. That is how this start wedges; the reversal's own turn,
-    onto the path's direction, gets this one free (the last test here), and the recovery is
-    for the wedges that are left."""
-    monkeypatch.setattr(pipeline, "REVERSAL_RAD", math.pi)
-
-
-def test_the_plant_wedged_at_a_wall_end_backs_out_and_reaches_the_goal(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    _turn_towards_the_carrot(monkeypatch)
+def test_the_plant_wedged_at_a_wall_end_backs_out_and_reaches_the_goal(tmp_path: Path) -> None:
     outcome, events = _wedge_run(tmp_path, 30.0)
     stuck = [e for e in events if e.startswith("stuck:")]
     assert stuck, events
@@ -280,17 +268,6 @@ def test_without_the_recovery_the_same_start_stays_wedged(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The control for the test above: the scenario really wedges (free, the goal is 8 s away)."""
-    _turn_towards_the_carrot(monkeypatch)
     monkeypatch.setattr(Recovery, "wrap", lambda self, step: step)
     outcome, events = _wedge_run(tmp_path, 20.0)
     assert outcome is Outcome.TIMEOUT, events
-
-
-def test_turned_onto_the_path_s_direction_the_same_start_does_not_wedge(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """The path turns back on this start (150° off): turned onto the path's direction, the
-    vehicle comes off the wall without the recovery (which is off here)."""
-    monkeypatch.setattr(Recovery, "wrap", lambda self, step: step)
-    outcome, events = _wedge_run(tmp_path, 20.0)
-    assert outcome is Outcome.GOAL_REACHED, events
