@@ -28,6 +28,7 @@ import pytest
 from bench.unseen_missions import generate
 from rollocli.config import load_mission, load_profile
 from rollocli.config.envelope import VehicleEnvelope
+from rollocli.errors import ConfigError
 from rollocli.geometry.shapes import Box
 from rollocli.mapping import Mapper, OccupancyMap
 from rollocli.mapping.support import SupportMap
@@ -128,3 +129,80 @@ def test_the_sim_rolls_past_a_dividers_end_without_cutting_into_it(tmp_path: Pat
     assert result.collisions == 0
     assert result.outcome.value == "goal_reached"
     assert result.takeoffs == 0
+
+
+# Generated seed 79 (issue 10, B), its start corridor widened from 1.10 m (refused by the
+# checks since the passage rule: a route needs 1.10 m plus, here, nothing of the 0.15 m buffer)
+# to 1.15 m, so the mission is accepted. The plan flies the 1.075 m corridor east of the
+# 2 m box (x 2.415-3.49) at 0.65-1.35 m, its nodes 0.445 m from the box's face (0.055 m beyond
+# the envelope's radius). Open (see /work/notes/hA-tunnel.md and REQUESTS.md): the hop's
+# trapezoid cruises at 1.3 m/s there and turns the corner from the south corridor without
+# slowing; the vehicle swings 0.2 m across the corridor (x 2.73 -> 3.08 -> 2.80) and a wheel
+# hits the box's face (sim seed 2, 21.1 s) or, taking off 0.40 m from the box's corner, its
+# corner (seed 0, 22.3 s). A lattice margin (nodes 0.44 m clear) made it 3 of 3 collisions.
+CORNER_79 = """\
+schema: rollo.mission/1
+name: unseen_79_wider
+mobility: hybrid
+known_map: true
+safety_buffer_m: 0.15
+time_limit_s: 100.0
+world:
+  x_m: [-2.585, 3.79]
+  y_m: [-3.475, 2.037]
+  height_m: 3.0
+  walls:
+    - {from_m: [-2.335, -3.225], to_m: [3.54, -3.225], height_m: 2.0}
+    - {from_m: [3.54, -3.225], to_m: [3.54, 1.787], height_m: 2.0}
+    - {from_m: [3.54, 1.787], to_m: [-2.335, 1.787], height_m: 2.0}
+    - {from_m: [-2.335, 1.787], to_m: [-2.335, -3.225], height_m: 2.0}
+  boxes:
+    - {center_m: [-1.435, -1.275], size_m: [1.7, 3.8], height_m: 2.0}
+    - {center_m: [0.915, 0.575], size_m: [3.0, 0.1], height_m: 2.0}
+    - {center_m: [1.515, -0.775], size_m: [1.8, 2.6], height_m: 2.0}
+  obstacles:
+    - {center_m: [3.331, -1.292], size_m: [0.319, 0.233], height_m: 0.25, removable: false}
+start: {x_m: 0.0, y_m: 0.0, yaw_deg: -138.069}
+goals: [{x_m: -1.735, y_m: 1.187}]
+"""
+
+
+def test_seed_79s_start_corridor_is_refused_by_the_checks(tmp_path: Path) -> None:
+    # As generated (1.10 m between the boxes at the start): the plan rolls it, and a sim without
+    # the checks hit the east box's corner (0.515, -2.075) on 3 of 3 seeds, the centre 0.37 m
+    # from it on a path 0.42 m off. The checks keep the start's passage: refused.
+    path = generate(79).write(tmp_path)
+    with pytest.raises(ConfigError, match="no room to start from"):
+        load_mission(path).check_against(PROFILE)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 10 B: open, see above")
+@pytest.mark.parametrize("sim_seed", [0, 2])
+def test_a_hop_along_a_corridor_a_little_wider_than_the_vehicle_does_not_hit_it(
+    tmp_path: Path, sim_seed: int
+) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    path = tmp_path / "corner.yaml"
+    path.write_text(CORNER_79, encoding="utf-8")
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=sim_seed)
+    assert result.collisions == 0
+    assert result.outcome.value == "goal_reached"
+
+
+# Generated seed 42 (issue 10, B: "a descent after a 1.4 m hop" collided on 2026-12-16): it
+# reaches the goal on sim seeds 0-6 on main and 0-2 on b436aad (before issue 10 J), the
+# envelope never within 0.15 m of a solid on seeds 0-2. Kept as a regression test.
+@pytest.mark.slow
+def test_the_hop_over_seed_42s_tall_box_lands_without_hitting_it(tmp_path: Path) -> None:
+    from rollocli.simulation.mission import run_mission  # noqa: PLC0415 (pybullet)
+
+    mission = load_mission(generate(42).write(tmp_path))
+    mission.check_against(PROFILE)
+    result = run_mission(PROFILE, mission, seed=0)
+    assert result.collisions == 0
+    assert result.outcome.value == "goal_reached"
+    assert result.takeoffs == 1
