@@ -18,7 +18,9 @@ controller's own rules, not by the search's costs (those price decisions, at nom
   clearance, then the flight flown by the pipeline's rules (:func:`_fly`: the local goal a few
   nodes ahead, primitives at most 30° steep or straight up and down, the speed trapezoid braking
   into the landing spot, the climb rate capped by the cascade), then the landing's descent from
-  the height reached (power/landing.py) and its landed hold with the thrust let down.
+  the height reached (power/landing.py) and its landed hold with the thrust let down; the last
+  flight, when it lands within the tolerance of the last goal, ends above it instead (the goal
+  counts as reached in the air too).
 
 Every second in the air is priced at hover power (the plant's flying power does not depend on
 speed, and the climbs' and brakings' momentum evens out over a hop), except the landing's descent,
@@ -211,7 +213,9 @@ def estimate_mission(
     # Where the vehicle stopped at a goal (within the tolerance, short of it), and its velocity
     # there: the next leg is planned from there (``Autonomy.local_step`` replans on reaching).
     resume: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
-    for index, piece in enumerate(_pieces(legs)):
+    pieces = _pieces(legs)
+    goal_xy = np.array(pieces[-1].nodes[-1][:2], dtype=float) if pieces else np.zeros(2)
+    for index, piece in enumerate(pieces):
         pts = np.array([n[:3] for n in piece.nodes], dtype=float)
         resumed = resume if piece.before is None else None
         if resumed is not None:
@@ -250,6 +254,17 @@ def estimate_mission(
             takeoff_from = ground_z  # flying only: the mission starts on the ground
         landing_on = piece.after[2] if piece.after is not None else None
         at_goal = piece.ends_at_goal and landing_on is None
+        # The last goal counts as reached in the air too (``Autonomy.local_step``): a last
+        # flight that lands within the tolerance of it ends there, above it, and what the path
+        # rolls after the landing is never rolled.
+        last_flight = all(p.nodes[0][3] is Mode.ROLLING for p in pieces[index + 1 :])
+        ends_above = (
+            landing_on is not None
+            and last_flight
+            and bool(np.hypot(*(pts[-1, :2] - goal_xy)) < tolerance)
+        )
+        if ends_above:
+            landing_on = None
         j, s, xy_heading, end, parts = _flight(
             pts,
             profile,
@@ -257,10 +272,11 @@ def estimate_mission(
             cruise,
             takeoff_from,
             landing_on,
-            tolerance if at_goal else None,
+            tolerance if at_goal or ends_above else None,
             options,
             None if resumed is None else resumed[1],
             clear,
+            goal_xy if ends_above else None,
         )
         flight_j += j
         flight_s += s
@@ -271,6 +287,8 @@ def estimate_mission(
             heading = xy_heading
         if at_goal:
             resume = end
+        if ends_above:
+            break
     turn = sum(float(r.corner_rad[r.spot_turn].sum()) + r.start_turn_rad for r in rolling)
     spot = (
         float(sum(r.spot_time_s for r in rolling)),
@@ -394,6 +412,7 @@ def _flight(
     options: AutonomyOptions,
     resume_v: NDArray[np.float64] | None = None,
     clear: Callable[[NDArray[np.float64]], bool] | None = None,
+    goal_xy_m: NDArray[np.float64] | None = None,
 ) -> tuple[
     float,
     float,
@@ -417,6 +436,7 @@ def _flight(
         options: the pipeline's options.
         resume_v: (3,) the velocity it starts with in the air (it goes on from a goal), or None.
         clear: whether (K, 3) points are clear for the flight envelope, or None (all are).
+        goal_xy_m: (2,) the goal the tolerance is measured from, or None (the last node).
     """
     time_s = 0.0
     energy_j = 0.0
@@ -435,7 +455,7 @@ def _flight(
         v0 = resume_v
     lands = landing_on_z_m is not None
     t, end, v_end, heading = _fly(
-        pts, start, v0, cruise_m_s, profile, lands, goal_tolerance_m, options, clear
+        pts, start, v0, cruise_m_s, profile, lands, goal_tolerance_m, options, clear, goal_xy_m
     )
     time_s += t
     energy_j += hover_w * t
@@ -461,6 +481,7 @@ def _fly(
     goal_tolerance_m: float | None,
     options: AutonomyOptions,
     clear: Callable[[NDArray[np.float64]], bool] | None = None,
+    goal_xy_m: NDArray[np.float64] | None = None,
 ) -> tuple[float, NDArray[np.float64], NDArray[np.float64], float | None]:
     """Fly a run of nodes by the pipeline's rules at its local-planning rate, as a point.
 
@@ -492,6 +513,7 @@ def _fly(
     p = p0.astype(float).copy()
     v = v0.astype(float).copy()
     last = len(pts) - 1
+    goal_xy = pts[-1, :2] if goal_xy_m is None else np.asarray(goal_xy_m, dtype=float)[:2]
     flat_legs = np.hypot(*np.diff(pts[:, :2], axis=0).T) if last > 0 else np.zeros(0)
     tail = np.concatenate([np.cumsum(flat_legs[::-1])[::-1], [0.0]])  # flat length to the end
     i = 0
@@ -515,7 +537,7 @@ def _fly(
         v_xy = math.hypot(v[0], v[1])
         if landing_ahead and flat_goal < LANDING_SNAP_M and v_xy < 0.1 and t > 1.0:
             break
-        if goal_tolerance_m is not None and math.hypot(*(pts[-1, :2] - p[:2])) < goal_tolerance_m:
+        if goal_tolerance_m is not None and math.hypot(*(goal_xy - p[:2])) < goal_tolerance_m:
             break
         d = goal - p
         dxy = math.hypot(d[0], d[1])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 from numpy.testing import assert_allclose
@@ -33,6 +34,7 @@ from rollocli.power.rotor import electrical_power_w
 from rollocli.vehicle import Mode
 
 PROFILE = load_profile()
+ROOT = Path(__file__).resolve().parents[2]
 OPTIONS = AutonomyOptions()
 
 
@@ -241,3 +243,26 @@ def test_the_estimates_phases_add_up_to_its_energy_and_time() -> None:
         air = sum(phases[p][1] for p in ("take-off", "flying", "landing"))
         assert_allclose(air, estimate.flight_energy_j, rtol=1e-9)
         assert (phases["take-off"][1] > 0) == (estimate.takeoffs > 0)
+
+
+def test_a_last_flight_landing_at_the_goal_ends_above_it(tmp_path: Path) -> None:
+    # The goal is reached in the air too (x-y within the tolerance, ``Autonomy.local_step``):
+    # with the goal just past the hop's landing spot the run ends above it, no descent, no
+    # landed hold, nothing rolled after. The flight ends at the tolerance short of the goal.
+    text = (ROOT / "missions" / "hop_obstacle.yaml").read_text(encoding="utf-8")
+    assert "{x_m: 7.4, y_m: 0.6}" in text
+    path = tmp_path / "goal_behind_the_box.yaml"
+    path.write_text(text.replace("{x_m: 7.4, y_m: 0.6}", "{x_m: 4.6, y_m: 0.6}"), encoding="utf-8")
+    far = estimate_mission(load_mission("hop_obstacle"), PROFILE)
+    near = estimate_mission(load_mission(path), PROFILE)
+    assert near.takeoffs == 1
+    assert near.phases["landing"] == (0.0, 0.0)
+    assert far.phases["landing"][1] > 0.0
+    # One rolling stretch (to the take-off), the same as the far goal's first one.
+    assert len(near.rolling) == 1
+    assert_allclose(near.rolling[0].energy_j, far.rolling[0].energy_j)
+    assert_allclose(near.phases["take-off"], far.phases["take-off"])
+    # The hop flies ≈ 1 m from the take-off to 0.3 m short of x 4.6 (the far one to the landing
+    # spot's 8 cm): a little less flying time, and the whole flight in the air is shorter.
+    assert near.phases["flying"][0] <= far.phases["flying"][0]
+    assert near.flight_time_s < far.flight_time_s - 1.5
