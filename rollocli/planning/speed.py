@@ -123,15 +123,18 @@ class SpeedLimits:
             on the spot where the whole turn priced 6.8–9.7 s). The mission estimate sets it.
         corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
             ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
-            of heading change ([calibrated] on the test course, obstacles out,
-            ``bench/speed_energy.py --course`` seeds 0–11: 6.50 kJ and 43.8 s a lap against
-            3.63 kJ and 38.0 s without, over 8.17 rad of sharp corners; checked on missions it
-            was not fitted to: hybrid course, roll_around, platform, low_tunnel, window).
-            Where it goes (``bench/energy_phases.py``): the yaw acceleration into and out of
-            each arc and the heading corrections after it hold 8–12 N instead of the 4 N floor,
-            and a corner the follower cannot round ends in a short turn on the spot. An
-            open-floor corner (no wall within ``steering_clearance_m``) rounds cleanly and
-            costs nothing extra.
+            of heading change ([calibrated] on the test course, obstacles out, with the mission
+            estimate's model around it: ``bench/energy_phases.py --no-obstacles --seeds 6``,
+            seeds 0–5, mean lap 5.59 kJ in 43.5 s over 8.17 rad of sharp corners; checked on
+            seeds 40–42 it was not fitted to, +1…+6 %, the hybrid course +5…+9 %). It was
+            351 J/rad (``bench/speed_energy.py --course`` seeds 0–11 then) until the rolling
+            law held the floor thrust's own yaw acceleration on arcs (0.15 rad/s², was
+            0.4): laps fell to 5.4–6.1 kJ and the plan ran 9–20 % over them. Where it goes
+            (``bench/energy_phases.py``): the yaw acceleration into and out of each arc and the
+            heading corrections after it hold 8–12 N instead of the 4 N floor (arcs 152 W at
+            9.1 N against 106 W at 6.5 N on straights, seed 40), and a corner the follower
+            cannot round ends in a short turn on the spot. An open-floor corner (no wall
+            within ``steering_clearance_m``) rounds cleanly and costs nothing extra.
     """
 
     cap_m_s: float
@@ -153,7 +156,7 @@ class SpeedLimits:
     steering_moment_n_m: float = 0.0
     ramp_accel_m_s2: float | None = None
     spot_arc_rad: float | None = None
-    corner_j_per_rad: float = 351.0
+    corner_j_per_rad: float = 210.0
     corner_s_per_rad: float = 0.7
     corner_sharp_rad: float = math.radians(45.0)
 
