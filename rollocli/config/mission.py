@@ -580,7 +580,12 @@ class Mission:
             if room <= _EPS or room >= need_m:
                 continue
             passable = room >= envelope.height_m + self.safety_buffer_m
-            ending = "it can only be rolled under" if passable else "nothing can pass under it"
+            flown = _flight_layer_under_m(envelope, support, solid.base_m, self.bounds_m[1][2])
+            if flown is not None:
+                how = "rolled or flown" if passable else "flown"
+                ending = f"it can be {how} under (flying at {flown:.2f} m), not taken off under"
+            else:
+                ending = "it can only be rolled under" if passable else "nothing can pass under it"
             above_centre = envelope.height_m - envelope.centre_height_m
             out.append(
                 f"{self.source}: {solid.field}: {solid.box.name} leaves {room:.2f} m above {over}, "
@@ -647,6 +652,29 @@ class Mission:
                 where,
                 f"too close to {name}: {d:.2f} m from its face, {phrase}",
             )
+
+
+def _flight_layer_under_m(
+    envelope: Envelope, support_m: float, base_m: float, top_m: float
+) -> float | None:
+    """The lowest flight layer (its centre, m) whose band fits between a support and a roof.
+
+    The lattice's and :class:`_Reachability`'s rule: the band of whole voxels
+    (:attr:`Envelope.flight_band_m`) from a voxel face at or above the support to at most the
+    roof's underside, its centre at least the take-off clearance above the floor, the cylinder
+    under the map's top. None when no layer fits (a low tunnel's roof over the floor).
+    """
+    band = envelope.flight_band_m
+    k0 = math.ceil(support_m / _CELL_Z_M - 1e-6)
+    k1 = math.floor((base_m - band) / _CELL_Z_M + 1e-6)
+    for k in range(k0, k1 + 1):
+        centre = k * _CELL_Z_M + 0.5 * band
+        if centre < envelope.takeoff_clearance_m - _EPS:
+            continue
+        if centre + envelope.flight_half_height_m > top_m + _EPS:
+            return None
+        return centre
+    return None
 
 
 def _vehicle_phrase(envelope: Envelope, buffer_m: float) -> str:

@@ -264,7 +264,11 @@ def test_platform_goal_is_on_the_platform_and_forces_hybrid() -> None:
     # Fly-only flies under the roof at 0.75 m, as the planner does (its layers are heights
     # above the floor; the platform's top is 0.5 m): `rollo sim platform --mobility fly-only`
     # reached the goal, 0 collisions. The checks used to refuse it (issue 10, I).
-    load_mission("platform", mobility="fly-only").check_against(PROFILE)
+    warnings = load_mission("platform", mobility="fly-only").check_against(PROFILE)
+    # The roof's warning says so: under it the flight's band (0.5 m of voxels) fits at 0.75 m.
+    assert warnings[0].endswith(
+        "it can be rolled or flown under (flying at 0.75 m), not taken off under"
+    )
 
 
 def test_start_on_a_platform_stands_on_its_top(tmp_path: Path) -> None:
