@@ -137,6 +137,11 @@ class RollingController:
         thrust_mode: ``fixed`` or ``adaptive``; None takes ``controller.rolling.thrust.mode``.
         thrust_release_s: adaptive only: time constant with which the thrust falls to a lower
             need (it rises at once), so the set-point does not chatter with the yaw error.
+            0.5 s: 0.2 s rolls the test course for less (obstacles out, seeds 40–45, with the
+            pitch rule below and no margin on the force rule: 280 J/m against 303) but the
+            thrust, and with it the rotors' yaw authority, falls between the heading's
+            corrections: the heading overshot on straights and hybrid runs hit a wall at a
+            hop's landing on 3 of 12 seeds (40–51; 2 of 12 with the force margin kept).
     """
 
     def __init__(
@@ -410,9 +415,12 @@ class RollingController:
           :data:`FORCE_ACCEL_CAP_M_S2`. In steady
           rolling the integrator already carries the resistance in a_x, so this counts it
           twice: a deliberate reserve for starting and slopes.
-        * Pitch (and the roll share of the yaw moment): ``^b M_y = θk_p |e_θ| + θk_d |θ̇|``,
-          ``^b M_x = sin θ ^r M_z``; the X mixer moves each rotor by ``M/(4a)`` and none may drop
-          below idle: ``F_pitch = (|M_x| + |M_y|)/a + min_thrust_fraction · F_max``.
+        * Pitch (and the roll share of the yaw moment): ``^b M_y = |θk_p e_θ − θk_d θ̇|``, the
+          moment the pitch PD below the boundary asks (its P and D terms cancel while the pitch
+          closes on θ^d; their magnitudes' sum, the old rule, held up to 11 N through every
+          swing of the pitch that was already coming back), ``^b M_x = sin θ ^r M_z``; the X
+          mixer moves each rotor by ``M/(4a)`` and none may drop below idle:
+          ``F_pitch = (|M_x| + |M_y|)/a + min_thrust_fraction · F_max``.
         * Yaw: the heading needs moment only for what physics asks, not for all the yaw PD
           asks (the PD's demand on a 90° error would want 59 N; the mixer gives yaw what room is
           left, so a smaller thrust only turns more slowly):
@@ -460,7 +468,7 @@ class RollingController:
 
         m_pd = g.yaw.kp * yaw_error_rad + g.yaw.kd * (yaw_rate_desired_rad_s - yaw_rate_rad_s)
         m_x = abs(math.sin(pitch_rad) * m_pd)
-        m_y = g.pitch.kp * abs(pitch_error_rad) + g.pitch.kd * abs(pitch_rate_rad_s)
+        m_y = abs(g.pitch.kp * pitch_error_rad - g.pitch.kd * pitch_rate_rad_s)
         a = p.frame.arm_length_m / math.sqrt(2.0)
         idle = p.rotors.min_thrust_fraction * p.rotors.max_thrust_total_n
         f_pitch = (m_x + m_y) / a + idle

@@ -60,6 +60,25 @@ def test_an_arc_turns_with_a_rate_profile_and_a_bounded_lead() -> None:
     assert law.last_terms.yaw_desired_rad == pytest.approx(math.radians(60.0))
 
 
+def test_the_pitch_rule_holds_room_for_the_moment_the_pitch_pd_asks() -> None:
+    # The pitch PD below the boundary asks θk_p e_θ − θk_d θ̇ (plant/autopilot.py). A pitch 10°
+    # short of θ^d and closing at 37.5°/s asks 3 · 0.1745 − 0.8 · 0.6545 = 0: no room to hold
+    # (the old rule, the terms' magnitudes, held 1.5 · 1.05 N·m / 0.1768 m = 8.9 N for it).
+    prof = profile()
+    law = RollingController(prof, thrust_mode="adaptive")
+    gains = prof.controller.rolling.pitch
+    e = math.radians(10.0)
+    closing = gains.kp * e / gains.kd
+    assert law.adaptive_thrust_n(0.0, pitch_error_rad=e, pitch_rate_rad_s=closing) == 4.0
+    # Moving away from θ^d at that rate the moment is both terms: 1.05 N·m → 1.5 · 5.92 N.
+    a = prof.frame.arm_length_m / math.sqrt(2.0)
+    away = 1.5 * 2.0 * gains.kp * e / a
+    assert law.adaptive_thrust_n(
+        0.0, pitch_error_rad=e, pitch_rate_rad_s=-closing
+    ) == pytest.approx(away, rel=1e-12)
+    assert away == pytest.approx(8.88, abs=0.01)
+
+
 def test_an_arc_turns_with_the_yaw_authority_the_floor_thrust_already_has() -> None:
     # Hand-derived: k_m · floor · (1 − 1/margin) / I_zz = 0.016 · 4 · (1/3) / 0.14 rad/s².
     prof = profile()
