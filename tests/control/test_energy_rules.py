@@ -18,6 +18,17 @@ from rollocli.vehicle import Mode
 from tests.control.control_support import DT_S, profile, state
 
 
+def _arc_carrot_60deg() -> MotionSetpoint:
+    """A carrot 1 m ahead at 60° off the heading, on an arc the follower asks 0.4 rad/s² for."""
+    return MotionSetpoint(
+        0.0,
+        np.array([0.5, math.sqrt(3) * 0.5, 0.2]),
+        np.zeros(3),
+        np.zeros(3),
+        arc_yaw_accel_rad_s2=0.4,
+    )
+
+
 def test_a_sudden_slowing_does_not_ask_the_full_rolling_thrust() -> None:
     # The velocity loop asks 1.5 m/s² for a 1 m/s step down; the force rule holds thrust for at
     # most FORCE_ACCEL_CAP_M_S2 of it (the old rule went to the 12.6 N ceiling).
@@ -37,13 +48,7 @@ def test_an_arc_turns_with_a_rate_profile_and_a_bounded_lead() -> None:
     law = RollingController(prof, thrust_mode="adaptive")
     # The follower asks 0.4 rad/s² at most; the law gives an arc what the floor thrust holds.
     accel = min(0.4, law.arc_yaw_accel_rad_s2)
-    carrot = MotionSetpoint(
-        0.0,
-        np.array([0.5, math.sqrt(3) * 0.5, 0.2]),
-        np.zeros(3),
-        np.zeros(3),
-        arc_yaw_accel_rad_s2=0.4,
-    )
+    carrot = _arc_carrot_60deg()
     target = law.update(0.0, carrot, state((0.0, 0.0, 0.2), (0.3, 0.0, 0.0)))
     terms = law.last_terms
     assert terms is not None
@@ -86,13 +91,7 @@ def test_an_arc_turns_with_the_yaw_authority_the_floor_thrust_already_has() -> N
     assert law.arc_yaw_accel_rad_s2 == pytest.approx(0.016 * 4.0 / 3.0 / 0.14, rel=1e-12)
     # A 60° error on an arc with nothing else to push: the thrust stays at the floor (the old
     # rule held I_zz · 0.4 / (0.7 k_m) = 5 N for it), and the heading still turns that way.
-    carrot = MotionSetpoint(
-        0.0,
-        np.array([0.5, math.sqrt(3) * 0.5, 0.2]),
-        np.zeros(3),
-        np.zeros(3),
-        arc_yaw_accel_rad_s2=0.4,
-    )
+    carrot = _arc_carrot_60deg()
     law.update(0.0, carrot, state((0.0, 0.0, 0.2), (0.3, 0.0, 0.0)))
     terms = law.last_terms
     assert terms is not None
