@@ -34,7 +34,8 @@ FLY = [0, 12, 15, 18, 19, 28, 29, 32, 35]
 FLY_ONLY = [6, 7, 37, 38]
 REFUSE = [16, 31]
 
-# Today's main fails these for a real reason (see /work/notes/h5-unseen.md).
+# Generator seeds today's main fails for a real reason, each with its strict xfail (none known
+# now; the open collision case is in test_unseen_collisions.py).
 KNOWN_BUGS: dict[int, str] = {}
 
 
