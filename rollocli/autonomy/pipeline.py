@@ -22,7 +22,7 @@ from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
 from rollocli.control import HybridController, MotionSetpoint
 from rollocli.control.setpoint import ArcFollowing, rolling_follow
-from rollocli.control.takeoff import TakeoffShape, stopping_speed_m_s
+from rollocli.control.takeoff import stopping_speed_m_s
 from rollocli.geometry import yaw_from_quat_xyzw
 from rollocli.mapping import Mapper, MapView, OccupancyMap
 from rollocli.planning import (
@@ -973,7 +973,7 @@ class Autonomy:
         flight that follows it: under a 1.2 m ceiling the take-off used to end at 1 m/s with
         0.45 m left, and the climb set-point that followed it held 1 m/s (issue 10, J).
         """
-        shape = TakeoffShape()
+        shape = self.controller.takeoff.shape
         return stopping_speed_m_s(self._top_z_m - float(p[2]), shape.brake_m_s2, shape.lag_s)
 
     def _limit_takeoff_room(self, p: NDArray[np.float64]) -> None:
@@ -1154,7 +1154,7 @@ class Autonomy:
             cap = self._climb_cap(np.asarray(estimate.p_world_m, dtype=float))
             if float(v_m_s[2]) > cap:
                 v_m_s = np.array([v_m_s[0], v_m_s[1], cap])
-            lag_s = TakeoffShape().lag_s
+            lag_s = self.controller.takeoff.shape.lag_s
             if float(a_m_s2[2]) > 0.0 and float(v_m_s[2]) + float(a_m_s2[2]) * lag_s > cap:
                 a_m_s2 = np.array([a_m_s2[0], a_m_s2[1], 0.0])
             if float(p_m[2]) > self._top_z_m:

@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from rollocli.config import load_profile
+from rollocli.config import mission as mission_module
 from rollocli.config.loader import bundled_dir
 from rollocli.config.mission import (
     CEILING_THICKNESS_M,
@@ -22,6 +23,7 @@ from rollocli.config.mission import (
     load_mission,
 )
 from rollocli.errors import ConfigError
+from rollocli.planning import GlobalPlannerOptions
 
 MISSIONS = sorted(p.stem for p in bundled_dir("missions").glob("*.yaml"))
 # What the routes need (config/envelope.py passage_width_m: the 0.78 m turning circle + rounding).
@@ -500,3 +502,9 @@ def test_overrides_replace_the_file(tmp_path: Path) -> None:
     mission = _load(tmp_path, data, obstacles=False, mobility="fly-only")
     assert mission.obstacles is False
     assert mission.mobility is Mobility.FLY_ONLY
+
+
+def test_the_checks_snap_a_start_as_far_as_the_planner_does() -> None:
+    # config/ cannot import planning/ (planning reads config), so the checks keep a copy of the
+    # planner's snap radius: this keeps the two from drifting apart.
+    assert GlobalPlannerOptions().snap_radius_m == mission_module._SNAP_RADIUS_M
