@@ -31,6 +31,7 @@ that impulse.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -39,10 +40,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from rollocli.autonomy.pipeline import (
+    ARC_CLEARANCE_M,
     FLIGHT_ACCEL_M_S2,
     FLIGHT_LAG_S,
     FLIGHT_STOP_MARGIN_M,
     LANDING_SNAP_M,
+    PATH_CARROT_M,
+    WAYPOINT_CARROT_M,
+    WAYPOINT_CARROT_ZONE_M,
     AutonomyOptions,
     _mission_view,
     flight_cruise_m_s,
@@ -57,6 +62,7 @@ from rollocli.config.envelope import VehicleEnvelope
 from rollocli.control.rolling import ARC_YAW_ACCEL_RAD_S2, FORCE_ACCEL_CAP_M_S2
 from rollocli.control.setpoint import ArcFollowing
 from rollocli.control.takeoff import TakeoffShape
+from rollocli.mapping import MapView
 from rollocli.planning import EnergyModel, HybridPath
 from rollocli.planning.speed import RollingSpeedPlan, rolling_speed_plan
 from rollocli.power.landing import landed_hold_j, landing_descent_s
@@ -133,6 +139,7 @@ class _Piece:
         ends_at_goal: the run ends at a goal where the vehicle stops (the last one, or one the
             next leg leaves by air); a rolling run ending at another goal goes on through it.
         final: that goal is the mission's last.
+        legs: the index of the leg (and so of the goal, ``Mission.waypoints``) each node is on.
     """
 
     nodes: list[Node]
@@ -140,6 +147,7 @@ class _Piece:
     after: Node | None
     ends_at_goal: bool
     final: bool
+    legs: tuple[int, ...] = ()
 
 
 def _pieces(legs: list[HybridPath]) -> list[_Piece]:
@@ -150,6 +158,7 @@ def _pieces(legs: list[HybridPath]) -> list[_Piece]:
     stop (a hold set-point, then the next leg from rest).
     """
     nodes: list[Node] = []
+    leg_of: list[int] = []
     stops: set[int] = set()
     for k, leg in enumerate(legs):
         if not leg.nodes:
@@ -158,6 +167,7 @@ def _pieces(legs: list[HybridPath]) -> list[_Piece]:
         if nodes and math.dist(nodes[-1][:3], body[0][:3]) < 1e-9:
             body = body[1:]
         nodes.extend(body)
+        leg_of.extend([k] * len(body))
         nxt = legs[k + 1].nodes if k + 1 < len(legs) else []
         rolls_on = bool(nxt) and all(n[3] is Mode.ROLLING for n in nxt)
         if not (nodes[-1][3] is Mode.ROLLING and rolls_on):
@@ -171,7 +181,10 @@ def _pieces(legs: list[HybridPath]) -> list[_Piece]:
                 nodes[start - 1] if start > 0 and nodes[start - 1][3] is not nodes[i][3] else None
             )
             after = None if last or nodes[i + 1][3] is nodes[i][3] else nodes[i + 1]
-            out.append(_Piece(nodes[start : i + 1], before, after, i in stops, last))
+            piece = _Piece(
+                nodes[start : i + 1], before, after, i in stops, last, tuple(leg_of[start : i + 1])
+            )
+            out.append(piece)
             start = i + 1
     return out
 
@@ -193,10 +206,14 @@ def estimate_mission(
         steering_w=0.0,
         ramp_accel_m_s2=FORCE_ACCEL_CAP_M_S2,
         spot_arc_rad=ArcFollowing().max_error_rad,
+        pursuit_m=PATH_CARROT_M,
+        goal_pursuit_m=WAYPOINT_CARROT_M,
+        waypoint_zone_m=WAYPOINT_CARROT_ZONE_M,
     )
     view = _mission_view(mission, profile, boxes_known)
     options = AutonomyOptions()
     need_m = VehicleEnvelope.from_profile(profile).rolling_radius_m
+    goals_m = np.array([[x, y] for x, y, _ in mission.waypoints()], dtype=float).reshape(-1, 2)
 
     def clear(points_m: NDArray[np.float64]) -> bool:
         # What the local planner's collision check asks of a flying primitive, on the map.
@@ -234,6 +251,9 @@ def estimate_mission(
                 end_speed = math.sqrt(2.0 * braking * tolerance) if piece.final else 0.0
                 resume = (pts[-1].copy(), np.zeros(3))
             if len(pts) >= 2:
+                # The goals this stretch rolls through, and the one it rolls towards at its end.
+                on = sorted(set(piece.legs))
+                z_m = float(pts[0, 2])
                 plan = rolling_speed_plan(
                     pts,
                     profile,
@@ -241,6 +261,9 @@ def estimate_mission(
                     clearance_m=lateral_clearance_m(view, pts).tolist(),
                     end_speed_m_s=end_speed,
                     start_heading_rad=heading,
+                    waypoints_m=goals_m[on[:-1]],
+                    goal_m=goals_m[on[-1]],
+                    arc_clear=functools.partial(_pursuit_clear, view, z_m=z_m, need_m=need_m),
                 )
                 rolling.append(plan)
                 seg = pts[-1, :2] - pts[-2, :2]
@@ -312,6 +335,17 @@ def estimate_mission(
         flight_s,
         phases,
     )
+
+
+def _pursuit_clear(view: MapView, xy_m: NDArray[np.float64], z_m: float, need_m: float) -> bool:
+    """Whether the rolling follower pursues the path along these (M, 2) points at axle height.
+
+    ``Autonomy._path_ahead``'s rule: its pursuit arc must clear the rolling radius by
+    ``ARC_CLEARANCE_M`` on the map (else it follows the local primitives, whose ends see the
+    corner too late for a wide arc).
+    """
+    pts = np.column_stack([xy_m, np.full(len(xy_m), z_m)])
+    return bool(np.min(view.distance_at(pts)) >= need_m + ARC_CLEARANCE_M)
 
 
 def steering_thrust_n(profile: Profile) -> float:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,6 +111,25 @@ class SpeedLimits:
             a step, so the velocity loop's output saturates at the law's cap
             (``FORCE_ACCEL_CAP_M_S2``, 0.5 m/s²) while the vehicle speeds up or brakes at
             ``braking_m_s2``; the mission estimate gives the cap.
+        pursuit_m: how far ahead on the path the follower pursues it where its arc is clear,
+            or None (every corner is rounded at ``arc_radius_m``, the search's price). Pure
+            pursuit of a point ``L`` ahead rounds a corner of θ with the chord ``L`` across it,
+            at a radius of about ``L / (2 sin(θ/2))``: 45° at 1.05 m, no slow-down, where the
+            search's 0.45 m arc slows to 0.27 m/s (runs of generated one-goal corridors roll
+            30–60° corners at 0.3–0.6 m/s and 86–98 W, about what they draw on straights:
+            ``bench/energy_phases.py``). Such a corner costs no ``corner_j_per_rad``. It holds
+            where :func:`rolling_speed_plan`'s ``arc_clear`` says the arc is clear and the corner
+            is not within ``waypoint_zone_m`` of a waypoint rolled through (below). The mission
+            estimate sets it (``autonomy.pipeline.PATH_CARROT_M``, 0.8 m).
+        goal_pursuit_m: the same within ``waypoint_zone_m`` of the goal the stretch rolls to
+            (the follower's shorter carrot there, ``autonomy.pipeline.WAYPOINT_CARROT_M``), or
+            None (``pursuit_m``).
+        waypoint_zone_m: a corner this near a waypoint the stretch rolls through keeps the
+            search's arc and the sharp-corner allowance: the follower counts the waypoint
+            reached at the mission's tolerance, short of the corner, and turns from there onto
+            its new leg, planned straight from where it is, with the corner's whole heading
+            change ahead of it (the test course's corners, all waypoints, are rolled at
+            0.07–0.15 m/s and 105–160 W). ``autonomy.pipeline.WAYPOINT_CARROT_ZONE_M``.
         spot_arc_rad: the heading change the follower rolls as an arc around a turn on the
             spot, or None (the whole turn is on the spot: the search's price). The follower
             turns on the spot only while its heading is more than its arc limit off the carrot
@@ -156,6 +175,9 @@ class SpeedLimits:
     steering_moment_n_m: float = 0.0
     ramp_accel_m_s2: float | None = None
     spot_arc_rad: float | None = None
+    pursuit_m: float | None = None
+    goal_pursuit_m: float | None = None
+    waypoint_zone_m: float = 1.0
     corner_j_per_rad: float = 210.0
     corner_s_per_rad: float = 0.7
     corner_sharp_rad: float = math.radians(45.0)
@@ -415,6 +437,9 @@ def rolling_speed_plan(
     least_turn_deg: float = 20.0,
     end_speed_m_s: float = 0.0,
     start_heading_rad: float | None = None,
+    waypoints_m: ArrayLike | None = None,
+    goal_m: ArrayLike | None = None,
+    arc_clear: Callable[[Floats], bool] | None = None,
 ) -> RollingSpeedPlan:
     """Choose the rolling speed of each stretch between corners and add up time and energy.
 
@@ -437,6 +462,13 @@ def rolling_speed_plan(
             start), or None: a first segment more than ``least_turn_deg`` off it begins with a
             turn on the spot (the follower turns on the spot past that from rest), priced by
             :func:`rollocli.power.turns.best_spot_turn`.
+        waypoints_m: (G, 2+) the goals the stretch rolls through (not the one it ends at), or
+            None: corners near them keep the search's arc (``limits.waypoint_zone_m``).
+        goal_m: (2+,) the goal the stretch rolls to, or None: corners near it are pursued at
+            ``limits.goal_pursuit_m``.
+        arc_clear: whether the follower's pursuit arc through (M, 2) points is clear of
+            obstacles, or None (always): a corner is pursued (``limits.pursuit_m``) only where
+            it is; else it keeps the search's arc.
     """
     raw = np.asarray(nodes_m, dtype=float)
     pts = raw[:, :2].reshape(-1, 2) if raw.size else np.zeros((0, 2))
@@ -445,6 +477,9 @@ def rolling_speed_plan(
         return RollingSpeedPlan(
             pts, empty, np.zeros(len(pts)), empty, np.zeros(0, bool), 0.0, 0.0, 0.0, 0.0, limits
         )
+    waypoints = np.zeros((0, 2)) if waypoints_m is None else np.asarray(waypoints_m, float)
+    waypoints = waypoints.reshape(-1, waypoints.shape[-1] if waypoints.size else 2)[:, :2]
+    goal = None if goal_m is None else np.asarray(goal_m, dtype=float).reshape(-1)[:2]
     vertices, index = _simplify(pts, max(chord, 1), math.radians(least_turn_deg))
     seg = np.diff(vertices, axis=0)
     lengths = np.linalg.norm(seg, axis=1)
@@ -468,6 +503,7 @@ def rolling_speed_plan(
     corner_cap = np.full(len(corner), cap)
     # The corner's speed holds from zone[0] before the vertex to zone[1] after it.
     zone = np.zeros((len(corner), 2))
+    pursued = np.zeros(len(corner), dtype=bool)
     for k, theta in enumerate(corner):
         tangent = 0.5 * min(lengths[k], lengths[k + 1])
         if k == len(corner) - 1 and end_speed_m_s > 0.0:
@@ -479,6 +515,11 @@ def rolling_speed_plan(
             spot[k] = True
             corner_cap[k] = 0.0
         else:
+            pursuit = _pursuit_radius_m(
+                limits, vertices, k + 1, float(theta), waypoints, goal, arc_clear, pts
+            )
+            if pursuit is not None and pursuit > radius:
+                radius, pursued[k] = pursuit, True
             corner_cap[k] = limits.corner_cap_m_s(radius)
             arc_in = radius * math.tan(theta / 2.0)
             zone[k] = (arc_in + limits.corner_lead_m, arc_in)
@@ -535,7 +576,7 @@ def rolling_speed_plan(
         time_s += t
     for k, theta in enumerate(corner):
         sharp = theta >= limits.corner_sharp_rad
-        if not spot[k] and sharp and (walled[k] or walled[k + 1]):
+        if not spot[k] and not pursued[k] and sharp and (walled[k] or walled[k + 1]):
             time_s += limits.corner_s_per_rad * float(theta)
             energy_j += limits.corner_j_per_rad * float(theta)
         if spot[k] and _on_the_spot_rad(limits, float(theta)) > 0.0:
@@ -581,6 +622,56 @@ def rolling_speed_plan(
         start_turn_rad=start_turn,
         spot_time_s=spot_s,
     )
+
+
+def _pursuit_radius_m(
+    limits: SpeedLimits,
+    vertices: Floats,
+    k: int,
+    theta: float,
+    waypoints: Floats,
+    goal: Floats | None,
+    arc_clear: Callable[[Floats], bool] | None,
+    nodes: Floats,
+) -> float | None:
+    """The radius the follower's pursuit rounds the corner at ``vertices[k]`` with, or None.
+
+    None where the follower does not pursue the path there (``limits.pursuit_m`` unset, the
+    corner near a waypoint rolled through, or its arc not clear): see
+    :attr:`SpeedLimits.pursuit_m`. The arc checked is the circle of that radius tangent to
+    both legs.
+    """
+    if limits.pursuit_m is None or theta < 1e-6:
+        return None
+    c = vertices[k]
+    zone = limits.waypoint_zone_m
+    if len(waypoints) and float(np.min(np.hypot(*(waypoints - c).T))) < zone:
+        return None
+    carrot = limits.pursuit_m
+    near_goal = goal is not None and float(np.hypot(*(goal - c))) < zone
+    if near_goal and limits.goal_pursuit_m is not None:
+        carrot = limits.goal_pursuit_m
+    radius = carrot / (2.0 * math.sin(theta / 2.0))
+    if arc_clear is not None:
+        a_dir = c - vertices[k - 1]
+        b_dir = vertices[k + 1] - c
+        ua = a_dir / max(float(np.hypot(*a_dir)), 1e-9)
+        ub = b_dir / max(float(np.hypot(*b_dir)), 1e-9)
+        # The circle tangent to both legs, R tan(θ/2) from the vertex: its centre lies on the
+        # bisector into the turn, R / cos(θ/2) from the vertex.
+        tangent = radius * math.tan(theta / 2.0)
+        bisector = ub - ua
+        bisector /= max(float(np.hypot(*bisector)), 1e-9)
+        centre = c + radius / math.cos(theta / 2.0) * bisector
+        ends = np.array([c - tangent * ua, c + tangent * ub]) - centre
+        s_m = np.linspace(0.0, 1.0, 7)[:, None]
+        way = (1.0 - s_m) * ends[0] + s_m * ends[1]
+        arc = centre + radius * way / np.linalg.norm(way, axis=1, keepdims=True)
+        # ... and the path's own nodes there (``Autonomy._path_ahead`` checks both).
+        arc = np.vstack([arc, nodes[np.hypot(*(nodes - c).T) <= max(tangent, carrot)]])
+        if not arc_clear(arc):
+            return None
+    return radius
 
 
 def _on_the_spot_rad(limits: SpeedLimits, turn_rad: float) -> float:

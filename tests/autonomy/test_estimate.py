@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 from numpy.testing import assert_allclose
+from numpy.typing import NDArray
 
 from rollocli.autonomy.estimate import (
     TAKEOFF_LAG_S,
@@ -266,3 +267,84 @@ def test_a_last_flight_landing_at_the_goal_ends_above_it(tmp_path: Path) -> None
     # spot's 8 cm): a little less flying time, and the whole flight in the air is shorter.
     assert near.phases["flying"][0] <= far.phases["flying"][0]
     assert near.flight_time_s < far.flight_time_s - 1.5
+
+
+def _bent(theta_deg: float) -> NDArray[np.float64]:
+    """A 3 m leg along x, then 3 m at ``theta_deg`` off it: one corner at (3, 0)."""
+    a = math.radians(theta_deg)
+    leg = [[0.2 * k, 0.0] for k in range(16)]
+    on = [[3.0 + 0.2 * k * math.cos(a), 0.2 * k * math.sin(a)] for k in range(1, 16)]
+    return np.array(leg + on)
+
+
+def test_a_corner_is_rounded_as_the_followers_pursuit_rounds_it() -> None:
+    # Pure pursuit 0.8 m ahead rounds a corner of θ at R = L / (2 sin(θ/2)): 45° at 1.045 m,
+    # which holds min(√(0.6 R), 0.6 R) = 0.627 m/s, more than the 0.6 m/s cruise: no slow-down
+    # (the search's 0.45 m arc: 0.27 m/s). 90°: 0.566 m, 0.34 m/s.
+    from rollocli.autonomy.pipeline import (  # noqa: PLC0415
+        PATH_CARROT_M,
+        WAYPOINT_CARROT_M,
+        WAYPOINT_CARROT_ZONE_M,
+    )
+    from rollocli.planning.speed import SpeedLimits, rolling_speed_plan  # noqa: PLC0415
+
+    assert_allclose((PATH_CARROT_M, WAYPOINT_CARROT_M), (0.8, 0.45))
+    search = SpeedLimits.from_profile(PROFILE)
+    limits = dataclasses.replace(
+        search,
+        pursuit_m=PATH_CARROT_M,
+        goal_pursuit_m=WAYPOINT_CARROT_M,
+        waypoint_zone_m=WAYPOINT_CARROT_ZONE_M,
+    )
+    straight = rolling_speed_plan(np.array([[0.2 * k, 0.0] for k in range(31)]), PROFILE, limits)
+    shallow = rolling_speed_plan(_bent(45.0), PROFILE, limits)
+    assert_allclose(shallow.length_m, straight.length_m)
+    assert_allclose(shallow.time_s, straight.time_s)
+    assert rolling_speed_plan(_bent(45.0), PROFILE, search).time_s > straight.time_s + 0.5
+    right = rolling_speed_plan(_bent(90.0), PROFILE, limits)
+    radius = PATH_CARROT_M / (2.0 * math.sin(math.radians(45.0)))
+    assert_allclose(radius, 0.566, atol=1e-3)
+    assert_allclose(right.node_speed_m_s[15], min(math.sqrt(0.6 * radius), 0.6 * radius))
+    # Within the zone of the goal it rolls to, the follower's carrot is 0.45 m: R = 0.318 m,
+    # below the search's 0.45 m arc, which is kept.
+    near = rolling_speed_plan(_bent(90.0), PROFILE, limits, goal_m=[3.5, 0.5])
+    assert_allclose(near.node_speed_m_s[15], search.corner_cap_m_s(search.arc_radius_m))
+    # Between walls a pursued corner costs no sharp-corner allowance; the search's does.
+    walls = [0.8] * 31
+    pursued = rolling_speed_plan(_bent(90.0), PROFILE, limits, clearance_m=walls)
+    searched = rolling_speed_plan(_bent(90.0), PROFILE, search, clearance_m=walls)
+    allowance = search.corner_j_per_rad * math.pi / 2.0
+    assert pursued.energy_j < searched.energy_j - 0.9 * allowance
+
+
+def test_a_waypoint_corner_or_one_without_room_for_the_pursuit_keeps_the_search_arc() -> None:
+    # At a waypoint rolled through the follower counts the goal reached at the tolerance, short
+    # of the corner, and turns from there; where the pursuit arc is not clear it follows the
+    # primitives: both keep the search's 0.45 m arc (0.27 m/s) and its allowance.
+    from rollocli.autonomy.pipeline import PATH_CARROT_M  # noqa: PLC0415
+    from rollocli.planning.speed import SpeedLimits, rolling_speed_plan  # noqa: PLC0415
+
+    search = SpeedLimits.from_profile(PROFILE)
+    limits = dataclasses.replace(search, pursuit_m=PATH_CARROT_M)
+    cap = search.corner_cap_m_s(search.arc_radius_m)
+    at = rolling_speed_plan(_bent(90.0), PROFILE, limits, waypoints_m=[[3.0, 0.0]])
+    assert_allclose(at.node_speed_m_s[15], cap)
+    seen: list[NDArray[np.float64]] = []
+
+    def blocked(xy: NDArray[np.float64]) -> bool:
+        seen.append(xy)
+        return False
+
+    tight = rolling_speed_plan(_bent(90.0), PROFILE, limits, arc_clear=blocked)
+    assert_allclose(tight.node_speed_m_s[15], cap)
+    # The points asked about are the pursuit's circle, tangent to both legs at R tan(θ/2) =
+    # 0.566 m from the corner and cutting it by R (√2 − 1) = 0.234 m, then the path's nodes
+    # within the carrot of the corner.
+    (asked,) = seen
+    arc = asked[:7]
+    assert_allclose(asked[7:], _bent(90.0)[11:20])
+    radius = PATH_CARROT_M / math.sqrt(2.0)
+    assert_allclose(arc[0], [3.0 - radius, 0.0], atol=1e-9)
+    assert_allclose(arc[-1], [3.0, radius], atol=1e-9)
+    cut = float(np.min(np.hypot(*(arc - [3.0, 0.0]).T)))
+    assert_allclose(cut, radius * (math.sqrt(2.0) - 1.0), atol=1e-9)
