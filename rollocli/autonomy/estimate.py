@@ -524,7 +524,8 @@ def _fly(
     spot comes first, raised to the highest node ahead (``_landing_from_here``); the vehicle
     heads for it along the steepest primitive that fits (at most
     :data:`PRIMITIVE_ELEVATION_DEG`, or straight up or down past :data:`IN_PLACE_ELEVATION_DEG`),
-    at the speed trapezoid of ``_flying_speed`` (ramping at :data:`FLIGHT_ACCEL_M_S2`, braking
+    at the speed trapezoid of ``_flying_speed`` (ramping at :data:`FLIGHT_ACCEL_M_S2` from the
+    velocity's component along the direction it heads in, braking
     into the flight's stop, measured as ``_flight_stop_m`` does), the vertical speed capped by
     the cascade's ``max_velocity_z_m_s``. A climbing slant whose first metre (or the way to
     the local goal) is not ``clear`` is not taken: the vehicle climbs in place first (a path
@@ -532,7 +533,9 @@ def _fly(
     the vehicle is up). It ends when the landing is asked for (within
     ``landing_distance_m`` of the spot, or hovering within :data:`LANDING_SNAP_M` of it) or at
     the goal's tolerance. The vehicle is taken to follow the set-point (the rules' own lags are
-    in them). Obstacles are the path's business: it clears them.
+    in them), except that it cannot turn its velocity at once: the speed along a new direction
+    starts from the velocity's component along it. Obstacles are the path's business: it clears
+    them.
 
     Returns:
         (time s, where the flight ends (3,), its velocity there (3,), the last x-y heading of
@@ -592,7 +595,10 @@ def _fly(
         v_now = float(np.linalg.norm(v))
         if speed is None:
             speed = max(float(v @ d) / norm, 0.0) if norm > 1e-6 else 0.0
-        previous = speed
+        # The vehicle cannot turn its velocity at once: along a new direction the speed starts
+        # from its velocity's component along it (a climb in place that turns level starts the
+        # level flight from rest, as runs do: window, seed 0, 0.8 s under 0.4 m/s after it).
+        previous = min(speed, max(float(v @ u), 0.0))
         speed = min(cruise_m_s, previous + a * dt)
         # The way left to the flight's stop, flat, from the first node ahead of the vehicle.
         k = i

@@ -89,6 +89,21 @@ def test_a_long_level_flight_cruises_between_its_ramps() -> None:
     assert 0.5 < float(np.linalg.norm(v)) < 1.4
 
 
+def test_a_climb_that_turns_level_starts_the_level_flight_from_rest() -> None:
+    # Climbing at 1 m/s from the take-off, then 2 m level: the vehicle cannot turn its climb
+    # into level speed at once, so the level part ramps from rest and the whole flight lasts at
+    # least the same level flight from rest (with the climb's speed carried into the level, the
+    # plan flew it 0.2 s quicker than that, and runs spend about 0.8 s more after the climb).
+    stack = [[0.0, 0.0, 0.55 + 0.2 * k] for k in range(4)]
+    pts = np.array(stack + _level(0.0, 2.0, 1.15)[1:])
+    climb = np.array([0.0, 0.0, 1.0])
+    t, end, _, _ = _fly(pts, np.array([0.0, 0.0, 0.5]), climb, 1.4, PROFILE, True, None, OPTIONS)
+    level = np.array(_level(0.0, 2.0, 1.15))
+    from_rest, _, _, _ = _fly(level, level[0], np.zeros(3), 1.4, PROFILE, True, None, OPTIONS)
+    assert t >= from_rest + 0.1
+    assert_allclose(end[2], 1.15, atol=0.05)
+
+
 def test_a_climb_in_place_costs_its_height_at_the_cascades_vertical_speed_cap() -> None:
     # A 1 m taller stack straight up, then the same level flight: one more metre at
     # max_velocity_z_m_s (1 m/s; the hop's cruise is faster), i.e. about one more second.
