@@ -253,6 +253,8 @@ class Envelope:
         flight_band_m: the height of the layers a flight node is checked on (the flat
             cylinder's height rounded up to whole map voxels, centred on the node).
         flight_half_height_m: half the flying cylinder's height.
+        rolling_height_m: the headroom the planner's support map lets the vehicle roll under,
+            between voxel faces (:func:`_rolls_under`).
     """
 
     half_width_m: float
@@ -262,6 +264,7 @@ class Envelope:
     passage_width_m: float
     flight_band_m: float
     flight_half_height_m: float
+    rolling_height_m: float
 
     @classmethod
     def from_profile(cls, profile: Profile) -> Envelope:
@@ -275,6 +278,7 @@ class Envelope:
             e.passage_width_m(),
             e.flight_band_m(_CELL_Z_M),
             e.half_height_m,
+            e.rolling_height_m,
         )
 
     def passage_radius_m(self, buffer_m: float) -> float:
@@ -579,7 +583,7 @@ class Mission:
             room = solid.base_m - support
             if room <= _EPS or room >= need_m:
                 continue
-            passable = room >= envelope.height_m + self.safety_buffer_m
+            passable = bool(_rolls_under(envelope, support, solid.base_m))
             flown = _flight_layer_under_m(envelope, support, solid.base_m, self.bounds_m[1][2])
             if flown is not None:
                 how = "rolled or flown" if passable else "flown"
@@ -652,6 +656,23 @@ class Mission:
                 where,
                 f"too close to {name}: {d:.2f} m from its face, {phrase}",
             )
+
+
+def _rolls_under(envelope: Envelope, support_m: Any, base_m: float) -> Any:
+    """Whether the vehicle rolls (or rests) on a support at ``support_m`` under a roof's underside.
+
+    The planner's rule: its support map (``mapping/support.py``) measures the headroom from the
+    support's voxel face to the roof's lowest occupied voxel, whose lower face is the underside
+    rounded down to the map's 0.1 m (a box fills every voxel it overlaps), and rolls where that
+    is at least :attr:`Envelope.rolling_height_m` (the wheels' 0.4 m + 0.05 m for the pitch).
+    The checks used the exact underside and the vehicle's 0.4 m + the mission's buffer: a roof
+    0.475 m over the floor (0.4 m of voxels) was accepted with a 0.05 m buffer and the planner
+    found no path (generated seed 359), one 0.528 m up (0.5 m of voxels, rolled under) refused
+    with 0.15 m (seed 261). ``support_m`` may be an array of layer heights.
+    """
+    face_m = math.floor(base_m / _CELL_Z_M + 1e-6) * _CELL_Z_M
+    floor_m = np.ceil(np.asarray(support_m) / _CELL_Z_M - 1e-6) * _CELL_Z_M
+    return face_m >= floor_m + envelope.rolling_height_m - 1e-6
 
 
 def _flight_layer_under_m(
@@ -737,6 +758,8 @@ class _Reachability:
         support = np.zeros((nz, nx, ny), dtype=bool)
         support[0] = True
         self.low_roofs: list[str] = []
+        #: Roofs too low to roll under (:func:`_rolls_under`), named in a ground refusal.
+        self.rolling_roofs: list[str] = []
         need_m = envelope.takeoff_room_m(buffer)
         for solid in mission._solids():
             # Each solid touches only the cells within ``radius`` of its footprint: evaluate it
@@ -750,8 +773,10 @@ class _Reachability:
             # reaches above z_k (resting on its top is free) and starts below the vehicle's top.
             # In flight it spans the band (z_k, z_k + band), whose ends are voxel faces.
             above = solid.top_m > self.z_layers_m + _EPS
-            for grid, reach in ((free, envelope.height_m + buffer), (air, band - 2 * _EPS)):
-                ks = np.flatnonzero(above & (solid.base_m < self.z_layers_m + reach))
+            rests = ~_rolls_under(envelope, self.z_layers_m, solid.base_m)
+            flies = solid.base_m < self.z_layers_m + band - 2 * _EPS
+            for grid, blocks in ((free, rests), (air, flies)):
+                ks = np.flatnonzero(above & blocks)
                 if ks.shape[0]:
                     grid[ks[0] : ks[-1] + 1, wi, wj] &= ~footprint
             if solid.platform:
@@ -761,7 +786,15 @@ class _Reachability:
                 )
             else:
                 floor, _ = mission._support_under(solid)
-                if _EPS < solid.base_m - floor < need_m:
+                room = solid.base_m - floor
+                if room > _EPS and not _rolls_under(envelope, floor, solid.base_m):
+                    voxels = math.floor(solid.base_m / _CELL_Z_M + 1e-6) * _CELL_Z_M
+                    voxels -= math.ceil(floor / _CELL_Z_M - 1e-6) * _CELL_Z_M
+                    self.rolling_roofs.append(
+                        f"{solid.box.name} ({solid.field}) leaves {room:.3g} m, {voxels:.2f} m "
+                        f"in whole map voxels; rolling needs {envelope.rolling_height_m:.2f} m"
+                    )
+                if _EPS < room < need_m:
                     self.low_roofs.append(
                         f"{solid.box.name} ({solid.field}) leaves "
                         f"{solid.base_m - floor:.2f} m < {need_m:.2f} m"
@@ -785,8 +818,11 @@ class _Reachability:
             column[s:top, ok] = True
         #: fly-only: the flying cells and the take-off columns (from the start, down to a goal).
         self.aloft = self.flying | column
-        self.hybrid = self.rolling | self.aloft
+        #: Where a take-off begins (or a landing ends): the only cells where hybrid's rolling
+        #: and flying parts meet (see :meth:`_hybrid`).
+        self.column_bases = column & self.rolling
         self._labels: dict[str, tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]] = {}
+        self._hybrid_of: npt.NDArray[np.intp] | None = None
         self.start_xy = (mission.start.x_m, mission.start.y_m)
         self.start_layer = self._layer(mission.start_p_world_m[2])
 
@@ -809,9 +845,41 @@ class _Reachability:
         (only the ids' numbering differs), for a fraction of its cost.
         """
         if kind not in self._labels:
-            mask = {"rolling": self.rolling, "flying": self.aloft, "any": self.hybrid}[kind]
+            mask = {"rolling": self.rolling, "flying": self.aloft}[kind]
             self._labels[kind] = _label_runs(mask)
         return self._labels[kind]
+
+    def _hybrid(self) -> npt.NDArray[np.intp]:
+        """Hybrid component of every rolling id and (offset by the rolling count) flying id.
+
+        The planner's lattice joins its ground layer to its flight layers only by take-off and
+        landing edges (``planning/lattice.py``), so rolling and flying cells are joined here only
+        at a take-off column's base, not wherever they touch: over a platform under a low
+        ceiling the flight band fits from the platform's top (the flying cells share its
+        rolling cells' layer) but no take-off column does, and the checks took the vehicle
+        down onto it; the planner found no landing (generated seeds 166 and 245).
+        """
+        if self._hybrid_of is None:
+            # Imported here, as in _label_runs: loading a mission need not pay for scipy.
+            from scipy import sparse  # noqa: PLC0415
+            from scipy.sparse import csgraph  # noqa: PLC0415
+
+            rolling, rolling_run = self._labelled("rolling")
+            flying, flying_run = self._labelled("flying")
+            offset = int(rolling.max(initial=0))
+            size = offset + int(flying.max(initial=0)) + 1
+            k, i, j = np.nonzero(self.column_bases)
+            a = rolling[rolling_run[k], i, j].astype(np.intp)
+            b = flying[flying_run[k], i, j].astype(np.intp) + offset
+            links = sparse.coo_matrix((np.ones(a.shape[0]), (a, b)), shape=(size, size))
+            _, self._hybrid_of = csgraph.connected_components(links, directed=False)
+        return self._hybrid_of
+
+    def _hybrid_ids(self, ids: set[int], kind: str) -> set[int]:
+        """The hybrid components (:meth:`_hybrid`) of ``kind``'s component ``ids``."""
+        of = self._hybrid()
+        offset = 0 if kind == "rolling" else int(self._labelled("rolling")[0].max(initial=0))
+        return {int(of[v + offset]) for v in ids}
 
     def _ids(
         self, kind: str, x: float, y: float, layers: slice, reach_cells: int | None = None
@@ -843,6 +911,8 @@ class _Reachability:
         quad without wheels: the start 0.04 m under a roof 0.69 m up, the node 0.53 m off).
         """
         layers = slice(self.start_layer, self.start_layer + 1)
+        if kind == "any":  # a hybrid start rolls (the planner's start is a ground node)
+            return self._hybrid_ids(self._ids("rolling", *self.start_xy, layers), "rolling")
         if kind != "flying":
             return self._ids(kind, *self.start_xy, layers)
         reach = max(self.reach_cells, math.ceil(_SNAP_RADIUS_M / _CELL_XY_M - 1e-9))
@@ -850,12 +920,17 @@ class _Reachability:
 
     def _connected(self, kind: str, point: Waypoint, *, column: bool) -> bool:
         start = self._start_ids(kind)
-        if point.z_m is None and column:
-            layers = slice(None)
-        else:
-            k = self._layer(point.z_m or 0.0)
-            layers = slice(k, k + 1)
-        return bool(start & self._ids(kind, point.x_m, point.y_m, layers))
+        k = self._layer(point.z_m or 0.0)
+        layers = slice(None) if point.z_m is None and column else slice(k, k + 1)
+        if kind != "any":
+            return bool(start & self._ids(kind, point.x_m, point.y_m, layers))
+        # Hybrid: the planner's goal is on the ground where it can roll near it, else in the
+        # air over it (``planning/global_planner.py`` ``_goal_layers``).
+        rolling = self._ids("rolling", point.x_m, point.y_m, slice(k, k + 1))
+        if rolling:
+            return bool(start & self._hybrid_ids(rolling, "rolling"))
+        flying = self._ids("flying", point.x_m, point.y_m, layers)
+        return bool(start & self._hybrid_ids(flying, "flying"))
 
     def on_ground(self, point: Waypoint) -> bool:
         """Whether ``point`` can be rolled to from the start."""
@@ -872,16 +947,20 @@ class _Reachability:
     def check(self, where: str, point: Waypoint, mobility: Mobility) -> None:
         """Raise :class:`ConfigError` when ``point`` cannot be reached with ``mobility``."""
         mission, phrase = self.mission, _vehicle_phrase(self.envelope, self.mission.safety_buffer_m)
+        roofs = "; ".join(self.rolling_roofs)
+        under = f" (too low to roll under: {roofs})" if roofs else ""
         if mobility is Mobility.ROLL_ONLY:
             if not self.on_ground(point):
-                raise ConfigError(mission.source, where, f"not reachable on the ground {phrase}")
+                msg = f"not reachable on the ground {phrase}{under}"
+                raise ConfigError(mission.source, where, msg)
         elif mobility is Mobility.FLY_ONLY:
             if not self._connected("flying", point, column=True):
                 roofs = "; ".join(self.low_roofs)
                 why = f" (too low to take off or fly under: {roofs})" if roofs else ""
                 raise ConfigError(mission.source, where, f"not reachable in flight {phrase}{why}")
         elif not self._connected("any", point, column=True):
-            raise ConfigError(mission.source, where, f"not reachable rolling or flying {phrase}")
+            msg = f"not reachable rolling or flying {phrase}{under}"
+            raise ConfigError(mission.source, where, msg)
 
 
 def _label_runs(mask: Mask) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.intp]]:

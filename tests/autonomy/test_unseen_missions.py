@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from bench.unseen_missions import Generated, generate
 from rollocli.autonomy.estimate import estimate_mission
@@ -219,3 +220,64 @@ def test_the_sim_flies_a_low_gap_under_a_ceiling_without_hitting_it(
     assert result.collisions == 0
     assert result.outcome.value == "goal_reached"
     assert result.takeoffs == 1
+
+
+# Issue 10: the mission checks accepted these generated missions and the planner found no path
+# (``rollo plan`` passed the checks, then failed with "no path"). Each seed is one class; the
+# checks now refuse where the planner does, with the planner's own rule.
+ACCEPTED_WITHOUT_A_PATH = {
+    # A platform goal 0.64-0.68 m under the ceiling: the flight band fits above the platform's
+    # top, no take-off column does, so there is no landing. The checks joined the flying cells
+    # to the platform's rolling cells where they touched; they now meet only at a column's base.
+    166: ("hybrid", r"goals\[1\]: not reachable rolling or flying"),
+    245: ("hybrid", r"goals\[1\]: not reachable rolling or flying"),
+    # A roof 0.475 m over the floor (buffer 0.05 m): 0.4 m of free voxels, under the 0.45 m
+    # the support map rolls under. The checks read the exact underside.
+    359: ("hybrid", r"goals\[3\]: not reachable rolling or flying"),
+}
+
+
+@pytest.mark.parametrize("seed", sorted(ACCEPTED_WITHOUT_A_PATH))
+def test_the_checks_refuse_where_the_planner_finds_no_path(seed: int, tmp_path: Path) -> None:
+    from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+
+    mobility, message = ACCEPTED_WITHOUT_A_PATH[seed]
+    gen = _generated(seed)
+    assert gen.doc["mobility"] == mobility
+    mission = load_mission(gen.write(tmp_path))
+    with pytest.raises(NoPathError):
+        plan_mission(mission, PROFILE)
+    with pytest.raises(ConfigError, match=message):
+        mission.check_against(PROFILE)
+
+
+def test_a_platform_under_a_ceiling_is_landed_on_where_a_take_off_column_fits(
+    tmp_path: Path,
+) -> None:
+    # Seed 166 with the ceiling raised until a take-off from the platform's top fits under it:
+    # accepted, and planned (the check above is not a blanket refusal of platforms).
+    from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+
+    gen = _generated(166)
+    doc = {**gen.doc, "world": {**gen.doc["world"], "ceiling_m": 1.9}}
+    path = tmp_path / "raised.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    legs = plan_mission(mission, PROFILE)
+    assert legs[-1].nodes[-1][3].value == "rolling"  # landed on the platform
+
+
+def test_a_roof_is_rolled_under_where_the_planner_rolls(tmp_path: Path) -> None:
+    # Seed 359's roof raised to 0.5 m: 0.5 m of free voxels, rolled under (checked and planned).
+    from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+
+    gen = _generated(359)
+    world = gen.doc["world"]
+    roof = {**world["obstacles"][0], "base_m": 0.5}
+    doc = {**gen.doc, "mobility": "roll-only", "world": {**world, "obstacles": [roof]}}
+    path = tmp_path / "raised.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    mission = load_mission(path)
+    mission.check_against(PROFILE)
+    plan_mission(mission, PROFILE)
