@@ -932,6 +932,8 @@ def run_case(gen: Generated, folder: Path, seeds: Sequence[int]) -> Case:
             case.plan = json.loads(out)
         elif code == 2 and v in {"roll", "fly"}:
             case.failures.append(f"plan: refused a mission with a route ({lines[:1]})")
+        elif code == 2:
+            pass  # unclear: a refusal is a fair answer (its one line is checked below)
         elif code == 1 and any("no path" in s or "not reachable" in s for s in lines):
             if v in {"roll", "fly"}:
                 case.failures.append(f"plan: no path where one exists ({lines[0]})")
