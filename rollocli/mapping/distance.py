@@ -11,14 +11,17 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import distance_transform_edt
-from scipy.spatial import cKDTree
 
 from rollocli.mapping.occupancy import OccupancyMap, wall_distance_m
 from rollocli.mapping.support import SupportMap
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 __all__ = ["MapView", "band_distance_m", "obstacle_distance_m", "surface_distance_m"]
 
@@ -198,6 +201,18 @@ class MapView:
         return []
 
 
+def _kd_tree(points: NDArray[np.intp]) -> cKDTree:
+    """``scipy.spatial.cKDTree(points)``, with scipy.spatial imported on the first call.
+
+    Not at the top of the module: ``rollo plan`` and the mission checks never look a distance up
+    through a tree, and scipy.spatial's import (about 0.1 s of CPU, its k-d tree, Qhull and
+    scipy.sparse) was a twentieth of a tiled test course's whole ``rollo plan``.
+    """
+    from scipy.spatial import cKDTree  # noqa: PLC0415
+
+    return cKDTree(points)
+
+
 #: How far around the query points (voxels, x and y) :func:`surface_distance_m` looks first.
 _CROP_VOXELS = 16
 #: A kept block is built this much wider (voxels, x and y), so that the next queries, a few
@@ -238,8 +253,14 @@ class _Surface:
             before[axis], after[axis] = slice(None, -1), slice(1, None)
             interior[tuple(before)] &= obstacle[tuple(after)]
             interior[tuple(after)] &= obstacle[tuple(before)]
-        indices = np.argwhere(obstacle & ~interior) + np.array([lo[0], lo[1], 0])
-        tree = cKDTree(indices) if indices.shape[0] else None
+        surface = obstacle & ~interior
+        # np.argwhere's indices (C order) from the flat ones, as OccupancyMap.occupied_points_m
+        # does: argwhere is several times slower on a block of this size.
+        _, sy, sz = surface.shape
+        ij, k = np.divmod(np.flatnonzero(surface), sz)
+        i, j = np.divmod(ij, sy)
+        indices = np.stack([i + lo[0], j + lo[1], k], axis=1)
+        tree = _kd_tree(indices) if indices.shape[0] else None
         return cls(obstacle, indices, tree, lo, hi)
 
     def holds(

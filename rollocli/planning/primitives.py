@@ -50,10 +50,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from rollocli.config.profile import Profile
 from rollocli.geometry.frames import rotation_matrix_xyzw
@@ -62,6 +62,9 @@ from rollocli.mapping.support import SupportMap
 from rollocli.planning.costs import VehicleEnvelope
 from rollocli.planning.polynomial import FlatPolynomials, hermite_weights
 from rollocli.vehicle.types import Mode
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 __all__ = [
     "C_COLLISION",
@@ -179,6 +182,10 @@ class ObstaclePoints:
         # the queries no slower on these lidar-dense walls (measured on a hybrid lap's trees:
         # build + queries 0.50 s against 0.66 s with scipy's defaults at 32 points). The
         # neighbours found are the same whatever the tree's shape (an exact search).
+        # scipy.spatial is imported here, on the first tree (see mapping.distance._kd_tree: a
+        # command that plans without the local planner, ``rollo plan``, skips its import).
+        from scipy.spatial import cKDTree  # noqa: PLC0415
+
         tree = cKDTree(scaled, leafsize=32, balanced_tree=False, compact_nodes=False)
         return cls(pts, tree, z_scale)
 
