@@ -7,7 +7,8 @@ the CPU time of this process (``time.process_time``: other load on the machine d
 although a loaded machine still slows a process through shared caches), their ratio (the
 real-time factor on one core; issue 10's target for the hybrid lap is ≥ 10×), the outcome and
 energy (so that a speed change can be checked to leave the run bit for bit alone), and the CPU
-milliseconds per simulated second of each scheduler task, largest first.
+milliseconds per simulated second of each scheduler task, largest first; for the hybrid lap,
+whether the target is met (on the least CPU of the repeats).
 """
 
 from __future__ import annotations
@@ -19,6 +20,9 @@ from collections import defaultdict
 from rollocli.config import load_mission, load_profile
 from rollocli.simulation.mission import run_mission
 from rollocli.timing import Scheduler
+
+#: Issue 10 item 4: the hybrid lap (obstacles in) at least this many times real time on one core.
+HYBRID_TARGET = 10.0
 
 EXPERIMENTS: dict[str, dict[str, object]] = {
     "obstacles out": {"obstacles": False},
@@ -97,6 +101,10 @@ def main() -> None:
             "  CPU ms per simulated second: "
             + ", ".join(f"{task} {1e3 * s / result.time_s:.1f}" for task, s in shares if s > 0)
         )
+        if name == "obstacles in":
+            factor = result.time_s / cpu
+            met = "met" if factor >= HYBRID_TARGET else "NOT met"
+            print(f"  target >= {HYBRID_TARGET:g}x for the hybrid lap (issue 10 item 4): {met}")
 
 
 if __name__ == "__main__":

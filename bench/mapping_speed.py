@@ -1,6 +1,8 @@
 """Benchmark: one lidar scan into the occupancy map, and the distance transform at map rate.
 
-Run: ``python bench/mapping_speed.py [--repeat N]``. Prints medians in milliseconds of CPU time.
+Run: ``python bench/mapping_speed.py [--repeat N]``. Prints medians in milliseconds of CPU time,
+and for the scan into the maps as a run does it (window still) also the least, against issue 10
+item 4's target of 3 ms (met or NOT met).
 ``--scans N`` only integrates N scans (for instruction counts under callgrind, see its help).
 
 The world is a serpentine test course (10 m × 8 m, six 1.2 m corridors joined by hairpins, 1.5 m
@@ -99,18 +101,34 @@ def scan_at(
     return PointCloud(0.0, pts, ray_count=dirs.shape[0])
 
 
-def median_ms(fn: Callable[[], object], repeat: int) -> float:
-    """Median CPU time of ``fn`` in milliseconds (one warm-up call first).
+#: Issue 10 item 4: one 5 760-ray scan into the run map and the local window, CPU ms.
+SCAN_TARGET_MS = 3.0
 
-    CPU time of this process, not wall time: the machine's other load does not count.
+
+def times_ms(fn: Callable[[], object], repeat: int) -> list[float]:
+    """CPU times of ``repeat`` calls of ``fn`` in milliseconds (one warm-up call first).
+
+    CPU time of this process, not wall time: the machine's other load does not count (though a
+    loaded machine still slows a process through shared caches: the least of the runs is the
+    figure least touched by it).
     """
     fn()
     times = []
     for _ in range(repeat):
         t0 = time.process_time()
         fn()
-        times.append(time.process_time() - t0)
-    return 1e3 * statistics.median(times)
+        times.append(1e3 * (time.process_time() - t0))
+    return times
+
+
+def median_ms(fn: Callable[[], object], repeat: int) -> float:
+    """Median CPU time of ``fn`` in milliseconds (see :func:`times_ms`)."""
+    return statistics.median(times_ms(fn, repeat))
+
+
+def verdict(value: float, target: float, *, at_most: bool = True) -> str:
+    """``met`` or ``NOT met`` for a figure against its target."""
+    return "met" if (value <= target if at_most else value >= target) else "NOT met"
 
 
 def main() -> None:
@@ -172,9 +190,12 @@ def main() -> None:
         i[0] += 1
         still[k].integrate_scan(clouds[k], poses[k], q)
 
+    still_ms = times_ms(window_still, args.repeat)
     print(
-        f"  the same, window still (as in a run)  "
-        f"median {median_ms(window_still, args.repeat):6.2f} ms"
+        f"  the same, window still (as in a run)  median {statistics.median(still_ms):6.2f} ms, "
+        f"least {min(still_ms):.2f} ms: target <= {SCAN_TARGET_MS:g} ms "
+        f"{verdict(min(still_ms), SCAN_TARGET_MS)} (on the least; the median "
+        f"{verdict(statistics.median(still_ms), SCAN_TARGET_MS)})"
     )
 
     def step() -> None:  # what the pipeline's map task does at 10 Hz

@@ -10,7 +10,10 @@ work timed in the mapping bench). The local cycle scores every primitive against
 simulated 5 760-ray scan plus the local map's occupied voxels near the vehicle; the tree build is
 timed apart. Then A* on a 40 × 40 m map (the serpentine tiled 4 × 5), and ``rollo plan`` on the
 paper's test course tiled 8 × 8 (36 × 42 m, 64 × 11 solids and the cover: mission checks, map,
-A* on every lap leg and the picture), as a separate process: wall and CPU seconds.
+A* on every lap leg and the picture), as a separate process: wall and CPU seconds. Each of issue
+10 item 4's three targets is printed with ``met`` or ``NOT met``: A* <= 20 ms (the slowest of the
+course's medians on the default 0.2 m lattice), A* <= 200 ms on the 40 x 40 m map, the tiled
+``rollo plan`` <= 2 s of CPU.
 """
 
 from __future__ import annotations
@@ -56,6 +59,16 @@ from bench.mapping_speed import (  # noqa: E402
     serpentine,
 )
 
+#: Issue 10 item 4's targets (CPU time): A* on a course-sized map, A* on a 40 x 40 m map, and
+#: ``rollo plan`` on the test course tiled 8 x 8, the whole process.
+ASTAR_TARGET_MS = 20.0
+BIG_ASTAR_TARGET_MS = 200.0
+TILED_PLAN_TARGET_S = 2.0
+
+
+def _verdict(value: float, target: float) -> str:
+    return "met" if value <= target else "NOT met"
+
 
 def main() -> None:
     """Run the benchmark and print the medians."""
@@ -66,6 +79,7 @@ def main() -> None:
     envelope = VehicleEnvelope.from_profile(profile)
 
     print("global planner: A* on the 10 x 8 m serpentine course, 0.1 m map, lattice build included")
+    worst_ms = 0.0
     for with_obstacles in (True, False):
         m = OccupancyMap.from_boxes(serpentine(with_obstacles), BOUNDS, 0.1)
         view = MapView.build(m, envelope.rolling_radius_m, envelope.rolling_height_m)
@@ -86,13 +100,21 @@ def main() -> None:
                     )
                     print(f"  {label}: no path")
                     continue
+                median = 1e3 * float(np.median(times))
+                if stride == LatticeOptions().stride:
+                    worst_ms = max(worst_ms, median)
                 print(
                     f"  obstacles={with_obstacles!s:5} {mobility.value:9} {stride * 0.1:.1f} m: "
-                    f"median {1e3 * float(np.median(times)):6.2f} ms, {path.expanded:5d} expanded, "
+                    f"median {median:6.2f} ms, {path.expanded:5d} expanded, "
                     f"{path.length_m:5.1f} m ({path.rolling_distance_m:4.1f} rolled, "
                     f"{path.flying_distance_m:4.1f} flown, {path.takeoffs} take-offs), "
                     f"{path.estimated_energy_j / 1e3:6.1f} kJ"
                 )
+    print(
+        f"  slowest median on the default lattice ({0.1 * LatticeOptions().stride:.1f} m) "
+        f"{worst_ms:.2f} ms: target <= {ASTAR_TARGET_MS:g} ms "
+        f"{_verdict(worst_ms, ASTAR_TARGET_MS)}"
+    )
 
     print("local planner: one cycle, KD-tree over one scan + local-map voxels")
     boxes = serpentine(True)
@@ -145,9 +167,12 @@ def main() -> None:
         t0 = time.process_time()
         path = plan(view, START_M, Mode.ROLLING, goal, profile)
         times.append(time.process_time() - t0)
+    big_ms = 1e3 * float(np.median(times))
     print(
-        f"  hybrid: median {1e3 * float(np.median(times)):6.1f} ms, {path.expanded} "
-        f"expanded, {path.length_m:5.1f} m, {path.takeoffs} take-offs"
+        f"  hybrid: median {big_ms:6.1f} ms, least {1e3 * min(times):6.1f} ms, {path.expanded} "
+        f"expanded, {path.length_m:5.1f} m, {path.takeoffs} take-offs: target <= "
+        f"{BIG_ASTAR_TARGET_MS:g} ms {_verdict(big_ms, BIG_ASTAR_TARGET_MS)} (median; on the "
+        f"least {_verdict(1e3 * min(times), BIG_ASTAR_TARGET_MS)})"
     )
     tiled_plan()
 
@@ -206,7 +231,8 @@ def tiled_plan() -> None:
     doc = json.loads(out.stdout)
     print(
         f"rollo plan on the test course tiled 8 x 8 ({len(walls) + len(obstacles)} solids): "
-        f"{wall:.2f} s wall, {cpu:.2f} s CPU (target <= 2 s); A* and lattices "
+        f"{wall:.2f} s wall, {cpu:.2f} s CPU: target <= {TILED_PLAN_TARGET_S:g} s CPU "
+        f"{_verdict(cpu, TILED_PLAN_TARGET_S)}; A* and lattices "
         f"{doc['planning_time_s']:.2f} s, {doc['takeoffs']} take-offs"
     )
 
