@@ -29,7 +29,8 @@ time-out, run energy more than 10 % off the plan's, hung.
 
 Run: ``nice -n 10 python bench/unseen_missions.py --count 48 --seeds 3 --jobs 2 --out runs/unseen
 --jsonl runs/unseen.jsonl`` (``--first`` picks the first generator seed, ``--pick`` a list,
-``--summarise F`` reprints a ``--jsonl`` file's report, ``--judge-only`` the oracle alone). A
+``--summarise F`` reprints a ``--jsonl`` file's report, ``--judge-only`` the oracle alone,
+``--agree`` rollo's mission checks against its planner, in process, every mobility). A
 mission is reproduced from its seed alone: ``python bench/unseen_missions.py --write SEED --out
 DIR`` writes it; failing ones are written to ``--out``.
 """
@@ -1088,6 +1089,44 @@ def _first_bad_seed(r: Doc) -> int:
     return 0
 
 
+def _agree(gens: Sequence[Generated], folder: Path) -> None:
+    """Print where rollo's mission checks and its planner disagree, and the counts.
+
+    For every mission and mobility: ``check_against`` (accept or refuse) against
+    ``plan_mission`` on the same mission without the checks (a path or none). What the checks
+    accept the planner must plan (``rollo plan`` passes the checks, then fails), and what they
+    refuse should have no path (or be refused for a reason the note gives).
+    """
+    # In process, unlike the bench (which runs rollo as a stranger would): a few ms a case.
+    from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+    from rollocli.config import load_mission, load_profile  # noqa: PLC0415
+    from rollocli.errors import RolloError  # noqa: PLC0415
+
+    profile = load_profile()
+    counts: dict[tuple[str, str, str], int] = {}
+    for gen in gens:
+        path = gen.write(folder)
+        for mobility in ("hybrid", "roll-only", "fly-only"):
+            message = ""
+            try:
+                load_mission(path, mobility=mobility).check_against(profile)
+                checks = "accept"
+            except RolloError as e:
+                checks, message = "refuse", str(e).replace(str(path), "").lstrip(": ")
+            try:
+                plan_mission(load_mission(path, mobility=mobility), profile)
+                planner = "path"
+            except RolloError:
+                planner = "no path"
+            key = (mobility, checks, planner)
+            counts[key] = counts.get(key, 0) + 1
+            if (checks == "accept") != (planner == "path"):
+                print(f"{gen.seed:5d} {mobility:9s} checks {checks}, planner {planner}: {message}")
+    print()
+    for (mobility, checks, planner), n in sorted(counts.items()):
+        print(f"{mobility:9s} checks {checks:6s} planner {planner:7s} {n:5d}")
+
+
 def main() -> None:
     """Generate, run and report."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -1099,6 +1138,9 @@ def main() -> None:
     parser.add_argument("--pick", type=int, nargs="*", help="these generator seeds instead")
     parser.add_argument("--write", type=int, metavar="SEED", help="only write this mission")
     parser.add_argument("--judge-only", action="store_true", help="print the verdicts, run nothing")
+    parser.add_argument(
+        "--agree", action="store_true", help="mission checks against the planner, no sims"
+    )
     parser.add_argument("--jsonl", type=Path, help="append each case's record as it ends")
     parser.add_argument("--summarise", type=Path, metavar="JSONL", help="report a --jsonl file")
     args = parser.parse_args()
@@ -1119,6 +1161,9 @@ def main() -> None:
         return
     picked = args.pick if args.pick else range(args.first, args.first + args.count)
     gens = [generate(s) for s in picked]
+    if args.agree:
+        _agree(gens, args.out / "all")
+        return
     if args.judge_only:
         for g in gens:
             print(f"{g.seed:5d} {g.kind:30s} {g.verdict.decision:8s} {g.verdict.why}")

@@ -281,3 +281,42 @@ def test_a_roof_is_rolled_under_where_the_planner_rolls(tmp_path: Path) -> None:
     mission = load_mission(path)
     mission.check_against(PROFILE)
     plan_mission(mission, PROFILE)
+
+
+# Generated seeds 0-59 (and 79, 89) x every mobility: what the checks accept, the planner plans
+# (none is accepted without a path), and what they refuse it has no path for, but for these:
+# passages of 0.9-1.10 m that the lattice plans when its voxels fall well (a node 0.39 m from
+# the faces: a few cm to spare), under the 1.10 m it surely plans. Run without the checks, the
+# sim hits the corridor on 5 of 6 such missions (43, 123, 142, 289, 316; 343 reaches its goal),
+# and 79 is issue 10 B's (test_unseen_collisions.py): the refusal stands until the planner
+# keeps a margin it can track.
+REFUSED_WITH_A_PATH = {
+    (30, "roll-only"),
+    (43, "fly-only"),
+    (43, "hybrid"),
+    (46, "fly-only"),
+    (46, "hybrid"),
+    (79, "fly-only"),
+    (79, "hybrid"),
+    (89, "roll-only"),
+}
+
+
+@pytest.mark.parametrize("seed", [*range(60), 79, 89])
+def test_the_checks_accept_exactly_what_the_planner_plans(seed: int, tmp_path: Path) -> None:
+    from rollocli.autonomy.pipeline import plan_mission  # noqa: PLC0415
+
+    path = _generated(seed).write(tmp_path)
+    for mobility in ("hybrid", "roll-only", "fly-only"):
+        try:
+            load_mission(path, mobility=mobility).check_against(PROFILE)
+            accepted = True
+        except ConfigError:
+            accepted = False
+        try:
+            plan_mission(load_mission(path, mobility=mobility), PROFILE)
+            planned = True
+        except NoPathError:
+            planned = False
+        expected = planned and (seed, mobility) not in REFUSED_WITH_A_PATH
+        assert accepted == expected, (mobility, accepted, planned)
