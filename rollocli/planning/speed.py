@@ -143,12 +143,15 @@ class SpeedLimits:
         corner_j_per_rad, corner_s_per_rad: what a sharp arc corner (at least
             ``corner_sharp_rad``) between walls costs above the straight-line model, per radian
             of heading change ([calibrated] on the test course, obstacles out, with the mission
-            estimate's model around it: ``bench/energy_phases.py --no-obstacles --seeds 6``,
-            seeds 0–5, mean lap 5.59 kJ in 43.5 s over 8.17 rad of sharp corners; checked on
-            seeds 40–42 it was not fitted to, +1…+6 %, the hybrid course +5…+9 %). It was
-            351 J/rad (``bench/speed_energy.py --course`` seeds 0–11 then) until the rolling
-            law held the floor thrust's own yaw acceleration on arcs (0.15 rad/s², was
-            0.4): laps fell to 5.4–6.1 kJ and the plan ran 9–20 % over them. Where it goes
+            estimate's model around it; its corners are all waypoints, see ``waypoint_zone_m``:
+            seeds 0–5 on main fbf4b96 with hC-roll's tight arcs (618c853), mean lap 5.13 kJ in
+            46.1 s over 8.21 rad of sharp corners, where the model without the allowance gives
+            3.85 kJ in 36.7 s; judged on seeds 40–45 it was not fitted to, −12…+2 % (−19…−6 %
+            with the 210 J/rad and 0.7 s/rad fitted before the tight arcs), the hybrid course,
+            seeds 40 and 42, +7/+9 %; on runs without the tight arcs, 94b6478, −5…−8 % →
+            0…+4 %). It was 351 J/rad (``bench/speed_energy.py --course`` seeds 0–11 then)
+            until the rolling law held the floor thrust's own yaw acceleration on arcs
+            (0.15 rad/s², was 0.4), then 210 J/rad and 0.7 s/rad. Where it goes
             (``bench/energy_phases.py``): the yaw acceleration into and out of each arc and the
             heading corrections after it hold 8–12 N instead of the 4 N floor (arcs 152 W at
             9.1 N against 106 W at 6.5 N on straights, seed 40), and a corner the follower
@@ -178,8 +181,8 @@ class SpeedLimits:
     pursuit_m: float | None = None
     goal_pursuit_m: float | None = None
     waypoint_zone_m: float = 1.0
-    corner_j_per_rad: float = 210.0
-    corner_s_per_rad: float = 0.7
+    corner_j_per_rad: float = 156.0
+    corner_s_per_rad: float = 1.14
     corner_sharp_rad: float = math.radians(45.0)
 
     @classmethod
