@@ -190,6 +190,30 @@ class ObstaclePoints:
         return cls(pts, tree, z_scale)
 
 
+#: :func:`_weights_at`'s table: ``hermite_weights`` at one τ, by (τ, derivative).
+_WEIGHTS: dict[tuple[float, int], NDArray[np.float64]] = {}
+#: The table is emptied when it holds this many entries (a run asks for a handful of τ).
+_WEIGHTS_KEPT = 256
+
+
+def _weights_at(tau: float, derivative: int) -> NDArray[np.float64]:
+    """``hermite_weights(np.array([tau]), derivative)``, (1, 4), computed once per (τ, order).
+
+    The set-point is read at the same τ cycle after cycle (``setpoint_ahead_s`` into a primitive
+    of the horizon's duration), and each call builds the 10-term basis and a matrix product
+    (about 25 µs; three to five per cycle). The array is shared: read-only.
+    """
+    key = (tau, derivative)
+    weights = _WEIGHTS.get(key)
+    if weights is None:
+        if len(_WEIGHTS) >= _WEIGHTS_KEPT:
+            _WEIGHTS.clear()
+        weights = hermite_weights(np.array([tau]), derivative)
+        weights.flags.writeable = False
+        _WEIGHTS[key] = weights
+    return weights
+
+
 #: Above this many cells :func:`_first_per_cell` sorts instead of using a scratch table.
 _TABLE_CELLS = 1 << 22
 
@@ -539,13 +563,13 @@ class LocalPlanner:
     ) -> Setpoint:
         t = min(self.options.setpoint_ahead_s, float(traj.duration_s[best]))
         T = float(traj.duration_s[best])
-        tau = np.array([t / T])
+        tau = t / T
         boundary = np.stack(
             [traj.p0[best], T * traj.v0[best], traj.p1[best], T * traj.v1[best]]
         )  # (4, 3)
-        p = (hermite_weights(tau, 0) @ boundary)[0]
-        v = (hermite_weights(tau, 1) @ boundary)[0] / T
-        a = (hermite_weights(tau, 2) @ boundary)[0] / T**2
+        p = (_weights_at(tau, 0) @ boundary)[0]
+        v = (_weights_at(tau, 1) @ boundary)[0] / T
+        a = (_weights_at(tau, 2) @ boundary)[0] / T**2
         # Yaw: a flat output of its own (rest-to-rest, same polynomial family) when flying; the
         # direction of travel when rolling (the wheels cannot slide sideways).
         if mode is Mode.ROLLING:
@@ -557,8 +581,8 @@ class LocalPlanner:
         else:
             target = yaw_rad + math.remainder(float(yaw_end[best]) - yaw_rad, math.tau)
             yb = np.array([yaw_rad, 0.0, target, 0.0])
-            yaw = float((hermite_weights(tau, 0) @ yb)[0])
-            yaw_rate = float((hermite_weights(tau, 1) @ yb)[0] / T)
+            yaw = float((_weights_at(tau, 0) @ yb)[0])
+            yaw_rate = float((_weights_at(tau, 1) @ yb)[0] / T)
         return Setpoint(
             p_world_m=p if localized else None,
             v_world_m_s=v,

@@ -25,6 +25,7 @@ from rollocli.planning import (
     nearest_node_index,
 )
 from rollocli.planning import primitives as prim
+from rollocli.planning.polynomial import hermite_weights
 from rollocli.vehicle import Mode
 
 
@@ -155,3 +156,18 @@ def test_nearest_node_reads_the_path_points_once_and_follows_a_grown_path() -> N
             assert nearest_node_index(path, p, start) == start + int(np.argmin(d))
     nodes.append((9.0, 9.0, 0.2, Mode.ROLLING))  # a path whose node list grew
     assert nearest_node_index(path, np.array([9.0, 9.0, 0.2])) == len(nodes) - 1
+
+
+def test_the_set_point_weights_table_holds_hermite_weights() -> None:
+    # _weights_at keeps hermite_weights at one τ per (τ, order): the same numbers, read-only,
+    # and a full table is emptied rather than grown.
+    prim._WEIGHTS.clear()
+    for tau in (0.09, 0.3, 1.0 / 3.0, 0.09):
+        for order in (0, 1, 2):
+            kept = prim._weights_at(tau, order)
+            np.testing.assert_array_equal(kept, hermite_weights(np.array([tau]), order))
+            assert not kept.flags.writeable
+    assert len(prim._WEIGHTS) == 9
+    for k in range(prim._WEIGHTS_KEPT + 5):
+        prim._weights_at(k / 1000.0, 0)
+    assert len(prim._WEIGHTS) <= prim._WEIGHTS_KEPT
