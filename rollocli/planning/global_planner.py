@@ -69,6 +69,8 @@ class GlobalPlannerOptions:
             path that never leaves the ground; otherwise the rolling path is returned. So a
             stretch the ground layer rolls at a small extra cost is never flown, and two paths
             whose costs differ by map noise do not alternate between rolling and a hop.
+        centre_flight: move the path's flying nodes to the middle of their free band
+            (:func:`centred_flight_nodes`).
     """
 
     mobility: Mobility = Mobility.HYBRID
@@ -78,6 +80,7 @@ class GlobalPlannerOptions:
     rolling_speed_m_s: float = 0.3
     flying_speed_m_s: float = 0.3
     takeoff_margin_s: float = 1.0
+    centre_flight: bool = True
 
 
 @dataclass(frozen=True)
@@ -383,7 +386,108 @@ def plan(
     if start_layer == 0 and any(lattice.unravel(u)[0] > 0 for u in ids):
         ids, cost, more = _prefer_rolling(lattice, ids, cost, start, goals, goal_xy, opts)
         expanded += more
-    return _path(lattice, ids, cost, expanded, time.perf_counter() - t0)
+    path = _path(lattice, ids, cost, expanded, time.perf_counter() - t0)
+    if opts.centre_flight:
+        centred = centred_flight_nodes(map_view, envelope, path.nodes, opts.lattice)
+        path = dataclasses.replace(path, nodes=centred)
+    return path
+
+
+#: A flying node moves at most this share of the lattice spacing towards the middle of its
+#: free band (:func:`centred_flight_nodes`): half, so it stays in its own cell.
+CENTRE_SHARE = 0.5
+#: Candidate offsets per axis on the way (a 9 × 9 grid at the default 0.2 m spacing).
+_CENTRE_STEPS = 4
+
+
+def centred_flight_nodes(
+    view: MapView,
+    envelope: VehicleEnvelope,
+    nodes: list[tuple[float, float, float, Mode]],
+    options: LatticeOptions | None = None,
+) -> list[tuple[float, float, float, Mode]]:
+    """The path's flying nodes moved, within half the lattice spacing, to where the cylinder
+    has the most room.
+
+    Why: the lattice puts a node at every second voxel centre, so in a passage a little wider
+    than the vehicle the node line falls where it falls: in issue 10 B's 1.075 m corridor (1.0 m
+    of free voxels) at 0.45 m from the box and 0.55 m from the wall, 6 cm beyond the envelope
+    where the middle of the same passage has 11 cm on both sides. The room of a point is its
+    horizontal distance to the nearest obstacle voxel (the voxel's square, not its centre)
+    among the layers its cylinder overlaps (the lattice's band). A node moves only where that
+    gains, and the room counts only up to the envelope's radius plus the lattice's buffer
+    (beyond it the room does not matter: in the open nothing moves). The path's ends stay, and
+    so do the columns of a take-off or a landing (the vehicle lifts off or lands on the
+    lattice's checked spot). Rolling nodes stay too: moving them near the test course's
+    obstacles made the rolling follower weave (seeds 40-42: rolling 5.1 -> 6.1 kJ).
+    """
+    lattice = options or LatticeOptions()
+    if not any(n[3] is Mode.FLYING for n in nodes):
+        return nodes
+    m = view.occupancy
+    res = m.resolution_m
+    spacing = lattice.stride * res
+    enough = envelope.radius_m + lattice.buffer_m
+    w = math.ceil((enough + spacing) / res)
+    fixed = _fixed_nodes(nodes)
+    obstacle = m.obstacle_mask()
+    band = max(0, math.ceil(envelope.half_height_m / res - 0.5 - 1e-9))
+    steps = np.linspace(-1.0, 1.0, 2 * _CENTRE_STEPS + 1) * CENTRE_SHARE * spacing
+    ox, oy = np.meshgrid(steps, steps, indexing="ij")
+    offsets = np.column_stack([ox.ravel(), oy.ravel()])
+    order = np.argsort(np.hypot(offsets[:, 0], offsets[:, 1]), kind="stable")
+    offsets = offsets[order]  # the least move first: ties keep the node where it is
+    nx, ny, nz = m.shape
+    out = []
+    for n, (x, y, z, mode) in enumerate(nodes):
+        if n in fixed or mode is not Mode.FLYING:
+            out.append((x, y, z, mode))
+            continue
+        i, j, k = (int(v) for v in m.index_of(np.array([x, y, z])))
+        i0, i1, j0, j1 = i - w, i + w + 1, j - w, j + w + 1
+        a0, a1, b0, b1 = max(i0, 0), min(i1, nx), max(j0, 0), min(j1, ny)
+        k0, k1 = max(k - band, 0), min(k + band + 1, nz)
+        cells = np.zeros((i1 - i0, j1 - j0), dtype=bool)
+        if a0 < a1 and b0 < b1 and k0 < k1:
+            inside = obstacle[a0:a1, b0:b1, k0:k1].any(axis=2)
+            cells[a0 - i0 : a1 - i0, b0 - j0 : b1 - j0] = inside
+        if m.walls_m is not None:  # outside a walled grid is solid
+            cells[: max(a0 - i0, 0), :] = True
+            cells[a1 - i0 :, :] = True
+            cells[:, : max(b0 - j0, 0)] = True
+            cells[:, b1 - j0 :] = True
+        ci, cj = np.nonzero(cells)
+        if ci.shape[0] == 0:
+            out.append((x, y, z, mode))
+            continue
+        cx = m.origin_m[0] + (ci + i0 + 0.5) * res
+        cy = m.origin_m[1] + (cj + j0 + 0.5) * res
+        px, py = x + offsets[:, 0], y + offsets[:, 1]
+        dx = np.maximum(np.abs(px[:, None] - cx[None, :]) - 0.5 * res, 0.0)
+        dy = np.maximum(np.abs(py[:, None] - cy[None, :]) - 0.5 * res, 0.0)
+        room = np.minimum(np.hypot(dx, dy).min(axis=1), enough)
+        best = int(np.argmax(room))  # the first of the best: the least move
+        if room[best] > room[0] + 1e-3:
+            out.append((float(px[best]), float(py[best]), z, mode))
+        else:
+            out.append((x, y, z, mode))
+    return out
+
+
+def _fixed_nodes(nodes: list[tuple[float, float, float, Mode]]) -> set[int]:
+    """Nodes :func:`centred_flight_nodes` leaves: the ends, and every node at the x-y of a
+    take-off's or a landing's ground node (its column)."""
+    fixed = {0, len(nodes) - 1}
+    spots = set()
+    for n, (a, b) in enumerate(itertools.pairwise(nodes)):
+        if a[3] is not b[3]:
+            ground = a if a[3] is Mode.ROLLING else b
+            spots.add((round(ground[0], 6), round(ground[1], 6)))
+            fixed.update((n, n + 1))
+    for n, node in enumerate(nodes):
+        if (round(node[0], 6), round(node[1], 6)) in spots:
+            fixed.add(n)
+    return fixed
 
 
 def _lattice(

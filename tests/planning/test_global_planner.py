@@ -249,3 +249,63 @@ def test_local_goal_stops_at_a_mode_change() -> None:
     assert_allclose(airborne.point_m, [0.8, 0.0, 0.8])
     assert airborne.mode is Mode.FLYING
     assert not airborne.mode_change_ahead
+
+
+# Issue 10 B: a 1.075 m corridor whose faces fall on the map's voxel edges holds 10 free voxels
+# (1.0 m) on the map, and the lattice's nodes (every second voxel centre) fall 0.45 m from one
+# face and 0.55 m from the other: 5.5 cm beyond the envelope's 0.39 m on one side.
+TIGHT = ((0.0, 0.0, 0.0), (6.0, 3.0, 2.0))
+TIGHT_LO, TIGHT_HI = 1.0, 2.0  # the corridor's faces (voxel edges)
+
+
+def _tight_corridor(hurdle_h: float | None) -> list[Box]:
+    boxes = [
+        Box((3.0, TIGHT_LO - 0.5, 1.0), (6.0, 1.0, 2.0)),
+        Box((3.0, TIGHT_HI + 0.5, 1.0), (6.0, 1.0, 2.0)),
+    ]
+    if hurdle_h is not None:
+        boxes.append(Box((3.0, 1.5, hurdle_h / 2), (0.2, 1.0, hurdle_h), removable=True))
+    return boxes
+
+
+def _room_m(p: tuple[float, float, float, Mode]) -> float:
+    return min(p[1] - TIGHT_LO, TIGHT_HI - p[1])
+
+
+@pytest.mark.parametrize("mobility", [Mobility.HYBRID, Mobility.FLY_ONLY])
+def test_a_tight_corridor_is_flown_along_its_middle(mobility: Mobility) -> None:
+    # Hybrid: a 0.6 m hurdle across it is hopped; fly-only: all of it is flown.
+    view = _view(_tight_corridor(0.6), TIGHT)
+    start, goal = np.array([0.7, 1.5, 0.2]), np.array([5.3, 1.5, 0.2])
+    mode = Mode.ROLLING if mobility is Mobility.HYBRID else Mode.FLYING
+    raw_opts = GlobalPlannerOptions(mobility=mobility, centre_flight=False)
+    raw = plan(view, start, mode, goal, PROFILE, options=raw_opts)
+    path = plan(view, start, mode, goal, PROFILE, options=GlobalPlannerOptions(mobility=mobility))
+    assert [n[3] for n in path.nodes] == [n[3] for n in raw.nodes]
+    flown = [i for i, n in enumerate(raw.nodes) if n[3] is Mode.FLYING]
+    assert flown
+    # The lattice alone: 0.45 m on one side (6 cm of spare), wherever the line falls.
+    assert min(_room_m(raw.nodes[i]) for i in flown) == pytest.approx(0.45, abs=1e-6)
+    # Centred: the middle of the free band, 0.5 m from both faces, except a take-off's or a
+    # landing's column (the lattice's checked spot); rolling nodes are not moved.
+    moved = [i for i, (n, r) in enumerate(zip(path.nodes, raw.nodes, strict=True)) if n != r]
+    assert moved
+    assert all(path.nodes[i][3] is Mode.FLYING for i in moved)
+    assert all(_room_m(path.nodes[i]) == pytest.approx(0.5, abs=1e-6) for i in moved)
+    for n, r in zip(path.nodes, raw.nodes, strict=True):
+        assert abs(n[0] - r[0]) <= 0.1 + 1e-9
+        assert abs(n[1] - r[1]) <= 0.1 + 1e-9
+        assert n[2] == r[2]
+    for a, b in itertools.pairwise(path.nodes):
+        if a[3] is not b[3]:  # a take-off or a landing goes straight up or down
+            assert a[:2] == b[:2]
+
+
+def test_in_the_open_the_path_is_not_moved() -> None:
+    # The nearest solid 1 m from the line: more room than the radius and the buffer everywhere.
+    view = _view([Box((3.0, 0.3, 0.2), (0.4, 0.4, 0.4))], ROOM)
+    start, goal = np.array([0.5, 1.5, 0.2]), np.array([5.5, 1.5, 0.2])
+    raw = plan(
+        view, start, Mode.ROLLING, goal, PROFILE, options=GlobalPlannerOptions(centre_flight=False)
+    )
+    assert plan(view, start, Mode.ROLLING, goal, PROFILE).nodes == raw.nodes
