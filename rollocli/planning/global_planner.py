@@ -398,6 +398,10 @@ def plan(
 CENTRE_SHARE = 0.5
 #: Candidate offsets per axis on the way (a 9 × 9 grid at the default 0.2 m spacing).
 _CENTRE_STEPS = 4
+#: ... and it moves only while its room is under the envelope's radius plus this (m): the
+#: flight's cross-track error, measured (the follower on the test course, seeds 40-41, 10 Hz in
+#: flight: p99 5-13 cm by speed band). A hop along a 1.2 m corridor (0.55 m of room) stays.
+CENTRE_ROOM_M = 0.1
 
 
 def centred_flight_nodes(
@@ -415,11 +419,14 @@ def centred_flight_nodes(
     where the middle of the same passage has 11 cm on both sides. The room of a point is its
     horizontal distance to the nearest obstacle voxel (the voxel's square, not its centre)
     among the layers its cylinder overlaps (the lattice's band). A node moves only where that
-    gains, and the room counts only up to the envelope's radius plus the lattice's buffer
-    (beyond it the room does not matter: in the open nothing moves). The path's ends stay, and
-    so do the columns of a take-off or a landing (the vehicle lifts off or lands on the
-    lattice's checked spot). Rolling nodes stay too: moving them near the test course's
-    obstacles made the rolling follower weave (seeds 40-42: rolling 5.1 -> 6.1 kJ).
+    gains, and the room counts only up to the envelope's radius plus :data:`CENTRE_ROOM_M`
+    (beyond it the room does not matter: a node with that much stays). Counted up to the
+    lattice's 0.3 m buffer instead, it moved a hop along a 1.2 m corridor by 5 cm off its
+    take-off and landing columns, and the flight hovered 2.6 s beside its landing spot
+    (``hop_obstacle``: 3.2 -> 6.2 kJ airborne). The path's ends stay, and so do the columns of a
+    take-off or a landing (the vehicle lifts off or lands on the lattice's checked spot).
+    Rolling nodes stay too: moving them near the test course's obstacles made the rolling
+    follower weave (seeds 40-42: rolling 5.1 -> 6.1 kJ).
     """
     lattice = options or LatticeOptions()
     if not any(n[3] is Mode.FLYING for n in nodes):
@@ -427,7 +434,7 @@ def centred_flight_nodes(
     m = view.occupancy
     res = m.resolution_m
     spacing = lattice.stride * res
-    enough = envelope.radius_m + lattice.buffer_m
+    enough = envelope.radius_m + CENTRE_ROOM_M
     w = math.ceil((enough + spacing) / res)
     fixed = _fixed_nodes(nodes)
     obstacle = m.obstacle_mask()
