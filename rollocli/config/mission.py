@@ -714,9 +714,10 @@ class _Reachability:
     within :meth:`Envelope.passage_radius_m` of its centre. Vertically the two modes are the
     planner's:
 
-    * **rolling** (and resting): the vehicle spans its resting height + the buffer above the
-      layer (it may rest on a top: touching it is free); rolling cells are such cells on a
-      support: the floor, or a platform top with both wheels on it;
+    * **rolling** (and resting): the support map's headroom, whole voxels from the layer up
+      to a solid's underside, is at least the rolling height (:func:`_rolls_under`; it may rest
+      on a top: touching it is free); rolling cells are such cells on a support: the floor, or
+      a platform top with both wheels on it;
     * **flying**: the vehicle spans the flight band (:attr:`Envelope.flight_band_m`, the layers
       the planner checks its cylinder on) above the layer, and flies only where the lattice has
       flight layers: its centre at least the take-off clearance above the floor, its cylinder
@@ -726,7 +727,8 @@ class _Reachability:
       out of every flying layer).
     * **a take-off** joins a rolling cell to the first flying layer the take-off clearance
       above its support, where the flight band is clear all the way up (the lattice's
-      take-off edge); a landing is the same cells down.
+      take-off edge); a landing is the same cells down. Hybrid's rolling and flying parts meet
+      only there (:meth:`_hybrid`), not wherever their cells touch.
 
     Connectivity is by faces (6 neighbours), so a platform is never rolled onto from the floor.
     """
@@ -769,9 +771,9 @@ class _Reachability:
                 continue
             wi, wj = window
             footprint = _distance_xy_grid(solid.box, xs[wi][:, None], ys[wj][None, :]) < radius
-            # The vehicle at layer k spans (z_k, z_k + height + buffer): a solid blocks it when it
-            # reaches above z_k (resting on its top is free) and starts below the vehicle's top.
-            # In flight it spans the band (z_k, z_k + band), whose ends are voxel faces.
+            # Rolling at layer k, a solid blocks the vehicle when it reaches above z_k (resting on
+            # its top is free) and leaves less headroom than the planner rolls under. In flight
+            # the vehicle spans the band (z_k, z_k + band), whose ends are voxel faces.
             above = solid.top_m > self.z_layers_m + _EPS
             rests = ~_rolls_under(envelope, self.z_layers_m, solid.base_m)
             flies = solid.base_m < self.z_layers_m + band - 2 * _EPS
