@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from rollocli.autonomy.flight_track import takeoff_column_clear
 from rollocli.autonomy.recovery import Recovery
 from rollocli.autonomy.sink import Sink
 from rollocli.config import Mission, Mobility, Profile
@@ -744,6 +745,12 @@ class Autonomy:
             and self._takeoff_votes < self.options.takeoff_confirmations
         ):
             wanted = Mode.ROLLING  # not confirmed yet: roll on to the take-off spot and wait
+        if (
+            wanted is Mode.FLYING
+            and mode is Mode.ROLLING
+            and not takeoff_column_clear(self._view, path.nodes, i, p, self.envelope)
+        ):
+            wanted = Mode.ROLLING  # the planned spot's column is clear, not this one: roll on
         if self._fly_only:
             wanted = Mode.FLYING
         self.progress.wanted_mode = wanted

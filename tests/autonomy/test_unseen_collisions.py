@@ -133,13 +133,19 @@ def test_the_sim_rolls_past_a_dividers_end_without_cutting_into_it(tmp_path: Pat
 
 # Generated seed 79 (issue 10, B), its start corridor widened from 1.10 m (refused by the
 # checks since the passage rule: a route needs 1.10 m plus, here, nothing of the 0.15 m buffer)
-# to 1.15 m, so the mission is accepted. The plan flies the 1.075 m corridor east of the
-# 2 m box (x 2.415-3.49) at 0.65-1.35 m, its nodes 0.445 m from the box's face (0.055 m beyond
-# the envelope's radius). Open (see /work/notes/hA-tunnel.md and REQUESTS.md): the hop's
-# trapezoid cruises at 1.3 m/s there and turns the corner from the south corridor without
-# slowing; the vehicle swings 0.2 m across the corridor (x 2.73 -> 3.08 -> 2.80) and a wheel
-# hits the box's face (sim seed 2, 21.1 s) or, taking off 0.40 m from the box's corner, its
-# corner (seed 0, 22.3 s). A lattice margin (nodes 0.44 m clear) made it 3 of 3 collisions.
+# to 1.15 m, so the mission is accepted. The plan hops the 0.25 m obstacle in the 1.075 m
+# corridor east of the 2 m box (x 2.415-3.49; 1.0 m of free voxels on the map). It collided on
+# sim seeds 0-2 three ways: a take-off requested 0.15 m off its spot, 0.35 m from the box's
+# corner, sat 3.4 s on its wheels under a lidar voxel beside the corner (0.175 m of room) and
+# lifted off towards the box; the flight swung 0.29 m across the corridor at 1.4 m/s into the
+# box's face; its nodes sat 0.45 m from the box (6 cm of spare). Now the take-off waits for a
+# column the lattice's rule clears (autonomy/flight_track.takeoff_column_clear) and flying nodes
+# are centred in their free band (planning/global_planner.centred_flight_nodes, 11 cm each
+# side): sim seeds 1-5 reach the goal (2 is run here). Seed 0 still hits the box's face 0.7 s
+# after its take-off: the flight follows the chosen primitive where the straight line to the
+# local goal is not clear on the map (a noisy voxel beside the face), and the primitive swung
+# it 0.1 m towards the box (xfail, strict: it turns XPASS when fixed). Tracking the path
+# instead (branch hA-track) did not clear seed 0 and cost a wall hit on the test course.
 CORNER_79 = """\
 schema: rollo.mission/1
 name: unseen_79_wider
@@ -177,8 +183,18 @@ def test_seed_79s_start_corridor_is_refused_by_the_checks(tmp_path: Path) -> Non
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason="issue 10 B: open, see above")
-@pytest.mark.parametrize("sim_seed", [0, 2])
+@pytest.mark.parametrize(
+    "sim_seed",
+    [
+        pytest.param(
+            0,
+            marks=pytest.mark.xfail(
+                strict=True, raises=AssertionError, reason="issue 10 B: the follower, see above"
+            ),
+        ),
+        2,
+    ],
+)
 def test_a_hop_along_a_corridor_a_little_wider_than_the_vehicle_does_not_hit_it(
     tmp_path: Path, sim_seed: int
 ) -> None:
