@@ -270,7 +270,9 @@ def plan_mission(mission: Mission, profile: Profile, boxes_known: bool = True) -
     return legs
 
 
-def lateral_clearance_m(view: MapView, p_world_m: NDArray[np.float64]) -> NDArray[np.float64]:
+def lateral_clearance_m(
+    view: MapView, p_world_m: NDArray[np.float64], *, rolling: bool = False
+) -> NDArray[np.float64]:
     """The room beside the vehicle at axle points (N, 3): what the rolling speed's corridor rule
     reads (planning/speed.py).
 
@@ -279,13 +281,26 @@ def lateral_clearance_m(view: MapView, p_world_m: NDArray[np.float64]) -> NDArra
     flight-envelope band distance), not the 3-D distance: under a roof 0.4 m above the axle
     (the low tunnel) the 3-D distance is the roof's, the spare width read ~0 and the whole
     stretch was rolled at 0.1 m/s, though the walls stood 0.6 m away. Outside the grid: inf.
+
+    ``rolling``: the points are axle points on a surface. The band is then read at the axle's
+    voxel and at the voxel above, the larger taken: the band's lowest layer lies just above the
+    surface rolled on and holds that surface's noisy returns (a surface on a voxel boundary, as
+    the 0.5 m platform's top, puts half of them there; the floor's go to the floor layer), and
+    a few stray ones read the spare width ~0: the platform's seed 1 rolled 2 m under its roof
+    at 0.1 m/s. An obstacle in the layers both bands share is read as before, so this never
+    reads more room than those layers leave. Not for flight points (their cylinder needs the
+    whole band).
     """
     m = view.occupancy
     idx = m.index_of(p_world_m)
     inside = m.contains_index(idx)
-    c = np.clip(idx, 0, np.array(m.shape) - 1)
-    d = view.flight_distance_m[c[..., 0], c[..., 1], c[..., 2]].astype(float)
-    return np.asarray(np.where(inside, d, np.inf), dtype=float)
+    hi = np.array(m.shape) - 1
+    c = np.clip(idx, 0, hi)
+    band = view.flight_distance_m
+    d = band[c[..., 0], c[..., 1], c[..., 2]]
+    if rolling:
+        d = np.maximum(d, band[c[..., 0], c[..., 1], np.minimum(c[..., 2] + 1, hi[2])])
+    return np.asarray(np.where(inside, d.astype(float), np.inf), dtype=float)
 
 
 def _fillet(
@@ -533,7 +548,7 @@ class Autonomy:
             path.nodes,
             self.profile,
             self._rolling_limits,
-            lateral_clearance_m(view, path.points_m()) if path.nodes else None,
+            lateral_clearance_m(view, path.points_m(), rolling=True) if path.nodes else None,
         )
         self.progress.replans += 1
         if self.recorder is not None:
