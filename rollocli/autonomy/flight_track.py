@@ -10,7 +10,7 @@ whose column the lattice checked.
 
 The flight's tracking of the path (the set-point on the path, cross-track error corrected) was
 built here too and left out: on the test course it moved seed 45's third hop into a wall at its
-landing (branch ``hA-track``, /work/notes/hA-corridor.md).
+landing (the README's design note "Tight flight passages (issue 10 B)" says what was tried).
 """
 
 from __future__ import annotations
