@@ -7,6 +7,10 @@ from __future__ import annotations
 
 from typing import TypedDict, TypeVar
 
+import numpy as np
+from numpy.typing import NDArray
+
+from rollocli.mapping import LocalMap
 from rollocli.vehicle import (
     BatteryReading,
     ImuReading,
@@ -63,3 +67,18 @@ class SensorlessVehicle(Vehicle):
 
     def battery(self) -> BatteryReading | None:
         return None
+
+
+def random_local_window(
+    rng_seed: int,
+) -> tuple[LocalMap, NDArray[np.float64], NDArray[np.float64]]:
+    """A local map window with random log-odds and observed flags near (5, 4, 0.2), and a cloud
+    of 3000 points around it, partly in occupied voxels and partly outside the window: the input
+    the obstacle-point fast paths are checked against their slow references on."""
+    rng = np.random.default_rng(rng_seed)
+    p = np.array([5.0, 4.0, 0.2]) + rng.uniform(-0.5, 0.5, 3)
+    local = LocalMap(p)
+    local.logodds[:] = rng.uniform(-1.0, 1.0, local.shape).astype(np.float32)
+    local.observed[:] = rng.random(local.shape) < 0.7
+    cloud = p + rng.normal(0.0, 1.5, (3000, 3))
+    return local, p, cloud

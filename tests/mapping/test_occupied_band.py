@@ -10,26 +10,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rollocli.mapping import LocalMap, OccupancyMap
+from rollocli.mapping import OccupancyMap
+from tests.support import random_local_window
 
 
 def _filtered(pts: np.ndarray, low_m: float, high_m: float) -> np.ndarray:
     return pts[(pts[:, 2] > low_m) & (pts[:, 2] < high_m)]
 
 
-def _random_window(seed: int) -> tuple[LocalMap, np.ndarray, np.ndarray]:
-    rng = np.random.default_rng(300 + seed)
-    p = np.array([5.0, 4.0, 0.2]) + rng.uniform(-0.5, 0.5, 3)
-    local = LocalMap(p)
-    local.logodds[:] = rng.uniform(-1.0, 1.0, local.shape).astype(np.float32)
-    local.observed[:] = rng.random(local.shape) < 0.7
-    cloud = p + rng.normal(0.0, 1.5, (3000, 3))
-    return local, p, cloud
-
-
 @pytest.mark.parametrize("seed", range(6))
 def test_band_is_the_filtered_cube(seed: int) -> None:
-    local, p, cloud = _random_window(seed)
+    local, p, cloud = random_local_window(300 + seed)
     rng = np.random.default_rng(seed)
     # Bands on voxel centres' heights too (0.15 m, 0.25 m, …: open at both ends).
     low = float(rng.choice([p[2] - 0.125 + 0.1, 0.15, -1.0, 0.95]))
@@ -42,7 +33,7 @@ def test_band_is_the_filtered_cube(seed: int) -> None:
 
 @pytest.mark.parametrize("seed", range(3))
 def test_band_keeps_the_world_walls(seed: int) -> None:
-    local, p, cloud = _random_window(seed)
+    local, p, cloud = random_local_window(300 + seed)
     c = local.center_m
     local.world_walls_m = (c[0] - 1.0, c[0] + 3.0, c[1] - 2.2, c[1] + 1.5)
     full = local.occupied_points_m(p, 2.0, without_m=cloud)

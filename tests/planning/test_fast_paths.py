@@ -27,6 +27,7 @@ from rollocli.planning import (
 from rollocli.planning import primitives as prim
 from rollocli.planning.polynomial import hermite_weights
 from rollocli.vehicle import Mode
+from tests.support import random_local_window
 
 
 def _thinned_by_unique(pts: np.ndarray, cell_m: float) -> np.ndarray:
@@ -73,13 +74,8 @@ def _voxels_without_cloud_as_before(
 
 @pytest.mark.parametrize("seed", range(4))
 def test_occupied_points_without_cloud_matches_lookup(seed: int) -> None:
-    rng = np.random.default_rng(100 + seed)
-    p = np.array([5.0, 4.0, 0.2]) + rng.uniform(-0.5, 0.5, 3)
-    local = LocalMap(p)
-    local.logodds[:] = rng.uniform(-1.0, 1.0, local.shape).astype(np.float32)
-    local.observed[:] = rng.random(local.shape) < 0.7
     # A cloud partly in occupied voxels, partly outside the window and the crop cube.
-    cloud = p + rng.normal(0.0, 1.5, (3000, 3))
+    local, p, cloud = random_local_window(100 + seed)
     crop = 2.0
     expected = _voxels_without_cloud_as_before(local, cloud, p, crop)
     got = local.occupied_points_m(p, crop, without_m=cloud)
